@@ -429,24 +429,32 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
       for (size_t a = 0; a < 3; ++a) {
         x[3 * j + a] = static_cast<double>(f.input[3 * size_t{g.order[j]} + a]) * kFractionOne /
                        static_cast<double>(f.step[a]);
-        approx[3 * j + a] = static_cast<int32_t>(std::clamp(std::nearbyint(x[3 * j + a]),
-                                                            -static_cast<double>(kMaxSpatialValue),
-                                                            static_cast<double>(kMaxSpatialValue)));
+        const double clamped = std::clamp(x[3 * j + a], -static_cast<double>(kMaxSpatialValue),
+                                          static_cast<double>(kMaxSpatialValue));
+        approx[3 * j + a] = static_cast<int32_t>(clamped >= 0 ? clamped + 0.5 : clamped - 0.5);
       }
     }
     const int32_t* approx_ref = approx_prev.empty() ? ref : approx_prev.data();
+    // Every candidate's cost, estimated on every 4th vertex (the choice needs
+    // the trend only), all axes and candidates in one pass.
+    uint64_t cost[kPredictorCount][3] = {};
+    for (uint32_t j = 0; j < n; j += 4) {
+      for (Predictor p : candidates) {
+        if (is_temporal(p) && !ref) continue;
+        const Predictor same[3] = {p, p, p};
+        int64_t pred[3];
+        predict3(same, approx.data(), approx_ref, g, j, lf, pred);
+        for (int axis = 0; axis < 3; ++axis) {
+          cost[static_cast<size_t>(p)][axis] += residual_cost((value_at(approx.data(), j, axis) - pred[axis]) / kFractionOne);
+        }
+      }
+    }
     for (int axis = 0; axis < 3; ++axis) {
       uint64_t best = UINT64_MAX;
       Predictor choice = candidates.front();
       for (Predictor p : candidates) {
         if (is_temporal(p) && !ref) continue;
-        // Estimated on every 4th vertex: the choice needs the trend only.
-        uint64_t cost = 0;
-        for (uint32_t j = 0; j < n; j += 4) {
-          const int64_t pred = predict_value(p, approx.data(), approx_ref, g, j, axis, lf);
-          cost += residual_cost((value_at(approx.data(), j, axis) - pred) / kFractionOne);
-        }
-        if (cost < best) best = cost, choice = p;
+        if (cost[static_cast<size_t>(p)][axis] < best) best = cost[static_cast<size_t>(p)][axis], choice = p;
       }
       (*f.predictors)[static_cast<size_t>(axis)] = static_cast<uint8_t>(choice);
     }
@@ -459,13 +467,16 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
       predict3(chosen, cur, ref, g, j, lf, preds);
       for (int axis = 0; axis < 3; ++axis) {
         const int64_t pred = preds[axis];
-        const double lo = (-static_cast<double>(kMaxSpatialValue) - static_cast<double>(pred)) / kFractionOne;
-        const double hi = (static_cast<double>(kMaxSpatialValue) - static_cast<double>(pred)) / kFractionOne;
+        // Round |e| - kDeadZone half up, by truncation (no libm call); keep
+        // the value within the decoder's range.
         const double e = (x[3 * size_t{j} + static_cast<size_t>(axis)] - static_cast<double>(pred)) / kFractionOne;
-        const double rounded = e >= 0 ? std::floor(e + 0.5 - kDeadZone) : -std::floor(-e + 0.5 - kDeadZone);
-        const double r = std::clamp(rounded, std::ceil(lo), std::floor(hi));
-        cur[3 * size_t{j} + static_cast<size_t>(axis)] =
-            static_cast<int32_t>(pred + static_cast<int64_t>(r) * kFractionOne);
+        const double magnitude_rounded = std::max(0.0, std::abs(e) + 0.5 - kDeadZone);
+        int64_t r = static_cast<int64_t>(std::min(magnitude_rounded, 4.0e9));
+        if (e < 0) r = -r;
+        int64_t v = pred + r * kFractionOne;
+        if (v > kMaxSpatialValue) v = pred + (kMaxSpatialValue - pred) / kFractionOne * kFractionOne;
+        if (v < -kMaxSpatialValue) v = pred - (kMaxSpatialValue + pred) / kFractionOne * kFractionOne;
+        cur[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(v);
       }
     }
     scatter(cur, g, f.values);
