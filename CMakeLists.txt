@@ -18,7 +18,10 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 # Warnings are errors in spirit: the tree is kept warning-free.
-add_compile_options(-Wall -Wextra -Wpedantic -Wshadow=local)
+add_compile_options(-Wall -Wextra -Wpedantic)
+# Locals shadowing locals: g++ names it -Wshadow=local, clang (the fuzz build)
+# -Wshadow-uncaptured-local.
+add_compile_options($<IF:$<CXX_COMPILER_ID:GNU>,-Wshadow=local,-Wshadow-uncaptured-local>)
 # Encoder and decoder must compute bit-identical reconstructions on every
 # platform (native, WASM): no fused multiply-add contraction, strict IEEE.
 add_compile_options(-ffp-contract=off -fno-fast-math)
@@ -28,7 +31,8 @@ if(MESHSEQ_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(MESHSEQ_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -65,7 +69,9 @@ if(NOT MESHSEQ_DECODER_ONLY)
   if(MESHSEQ_BUILD_BENCH)
     add_subdirectory(bench)
   endif()
-  if(MESHSEQ_FUZZ)
+  # The fuzz targets: libFuzzer executables with MESHSEQ_FUZZ, and in every
+  # build the test that replays their committed inputs.
+  if(MESHSEQ_FUZZ OR MESHSEQ_BUILD_TESTS)
     add_subdirectory(fuzz)
   endif()
 endif()
