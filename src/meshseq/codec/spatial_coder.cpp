@@ -207,7 +207,10 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
             return false;
           }
           uint32_t m1 = 0;
-          if constexpr (!Coder::kDecoding) m1 = magnitude(r[axis]) - 1;
+          // The exact magnitude (|r| <= 2^27: values and predictions stay
+          // within +-kMaxSpatialValue), not magnitude(), which caps at 2^20
+          // for the contexts.
+          if constexpr (!Coder::kDecoding) m1 = static_cast<uint32_t>(std::llabs(r[axis])) - 1;
           if (!coder.mag(ctx->mag[static_cast<size_t>(axis)][static_cast<size_t>(std::min(bucket_of[axis], 3))], m1)) {
             return false;
           }
