@@ -179,6 +179,9 @@ int roundtrip(const uint8_t* data, size_t size) {
   const size_t stride = s.info.floats_per_frame();
   FUZZ_CHECK(recon.frames.size() == s.positions.size(), "reconstruction of {} floats", recon.frames.size());
   std::vector<float> xyz(stride);
+  double magnitude = 0.0;  // the largest coordinate of the input or the output
+  for (float x : s.positions) magnitude = std::max(magnitude, std::fabs(double{x}));
+  for (float x : recon.frames) magnitude = std::max(magnitude, std::fabs(double{x}));
   for (uint32_t k = 0; k < s.info.frame_count; ++k) {
     Status st = d.read_frame(k, xyz);
     FUZZ_CHECK(st.ok(), "frame {} does not decode: {}", k, st.message());
@@ -189,11 +192,11 @@ int roundtrip(const uint8_t* data, size_t size) {
     const uint32_t g = k / h.gof_size;
     const auto bound = error_bound(h, report->gofs[g], g > 0 ? &report->gofs[g - 1] : nullptr);
     const std::span<const float> original = s.frame(k);
-    // Float rounding on top of the bound: the lifting, compensation and
-    // dequantization run in float32, a few ulps of the magnitudes involved.
-    double magnitude = 0.0;
-    for (size_t i = 0; i < stride; ++i) magnitude = std::max({magnitude, std::fabs(double{original[i]}), std::fabs(double{xyz[i]})});
-    const double slack = magnitude * std::exp2(-20) * (h.levels + 4);
+    // Float rounding on top of the bound: dequantization, compensation and
+    // the lifting run in float32 on values as large as any in the GOF and its
+    // neighbours: a few roundings of 2^-24 of that magnitude per level,
+    // carried through the synthesis like the quantization errors.
+    const double slack = magnitude * std::exp2(-24) * 8.0 * (h.levels + 2) * std::pow(h.cubic ? 1.25 : 1.0, h.levels);
     for (size_t i = 0; i < stride; ++i) {
       const double err = std::fabs(double{xyz[i]} - double{original[i]});
       FUZZ_CHECK(err <= bound[i % 3] + slack,

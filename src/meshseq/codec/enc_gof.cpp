@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "meshseq/codec/coefficient_coder.h"
@@ -142,7 +143,47 @@ void GofEncoder::set_uniform_steps(GofPayload& g) const {
   g.steps.hf.assign(h_.levels, {step, step, step});
 }
 
+// The decoder's range for quantized values is +-kMaxQuantized (paper) or
+// +-kMaxSpatialValue in 1/16 steps (default); a value beyond it would be
+// clamped, silently wrong. So no step is finer than the largest magnitude of
+// its subband allows (with a factor 2 to spare: LF differences of the paper
+// profile span twice the values, DPCM rounds around predictions), which only
+// binds for degenerate input (a first frame of one point, a mesh far from the
+// origin for its size) or --quality near its maximum. A step that is not a
+// positive number (an unreachable rate target drives the allocation to
+// infinity) becomes one that codes the subband as zeros.
+void GofEncoder::bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const {
+  const double range = h_.profile == Profile::kPaper ? kMaxQuantized / 2.0
+                                                     : static_cast<double>(kMaxSpatialValue / kFractionOne) / 2.0;
+  auto bound = [&](float& step, const std::vector<const float*>& frames, size_t axis) {
+    double peak = 0.0;
+    for (const float* f : frames) {
+      for (size_t i = axis; i < stride_; i += 3) peak = std::max(peak, std::fabs(double{f[i]}));
+    }
+    const double lo = peak / range;
+    double s = step;
+    if (!(s >= lo)) s = lo;
+    if (!(s <= std::numeric_limits<float>::max())) s = std::max(2.0 * peak, lo);
+    s = std::min(s, double{std::numeric_limits<float>::max()});
+    step = s > 0.0 ? static_cast<float>(s) : 1.0f;
+    if (static_cast<double>(step) < lo) step = std::nextafter(step, std::numeric_limits<float>::infinity());
+  };
+  std::vector<const float*> lf;
+  for (uint32_t t : chunk_lf_frames(layout, g.index == 0)) {
+    lf.push_back(t == layout.frames ? carry.original.data() : coefficients_.data() + size_t{t} * stride_);
+  }
+  // The default profile's first LF frame refers to frame 0 on the LF grid.
+  if (h_.profile != Profile::kPaper && g.index > 0) lf.push_back(carry.reconstructed.data());
+  for (size_t a = 0; a < 3; ++a) bound(g.steps.lf[a], lf, a);
+  for (uint32_t j = 1; j <= layout.levels; ++j) {
+    std::vector<const float*> hf;
+    for (const HfFrame& f : layout.hf[j - 1]) hf.push_back(coefficients_.data() + size_t{f.t} * stride_);
+    for (size_t a = 0; a < 3; ++a) bound(g.steps.hf[j - 1][a], hf, a);
+  }
+}
+
 void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& carry) const {
+  bound_steps(g, layout, carry);
   if (h_.profile == Profile::kPaper) {
     quantize_lf(g, layout, carry);
     for (size_t j = 0; j < layout.hf.size(); ++j) {

@@ -46,13 +46,16 @@ class GofEncoder {
 
   // Quantizes with g.steps: each subband on its own (paper), or by spatial
   // DPCM (default profile; spatial_coder.h), which needs the decoded frame 0
-  // of the GOF as the LF reference (empty for GOF 0).
+  // of the GOF as the LF reference (empty for GOF 0). Steps too fine for the
+  // decoder's value range, or not positive numbers, are bounded first
+  // (bound_steps()), so g.steps may change.
   void quantize(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
 
   void reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry, std::vector<float>& recon) const;
 
  private:
   std::span<const uint8_t> labels(const GofPayload& g, const Carry& carry) const;
+  void bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
   void add_prediction_fits(AllocationProblem& p, const GofPayload& g, const GofLayout& layout,
                            const Carry& carry) const;
   void compensate(GofPayload& g, const GofLayout& layout, std::vector<float>& frames, uint32_t total, Carry& carry);

@@ -89,5 +89,97 @@ TEST(Robustness, SpatialResidualsBeyond2To20RoundTrip) {
   EXPECT_LT(max_error(s, out), 4 * 1.5 * std::exp2(-14.0));
 }
 
+// Every step of a file is a positive number.
+void expect_valid_steps(const std::vector<uint8_t>& bytes) {
+  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  auto r = (*d)->report();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  for (const auto& g : r->gofs) {
+    for (float s : g.steps.lf) EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
+    for (const auto& level : g.steps.hf) {
+      for (float s : level) EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
+    }
+  }
+}
+
+std::vector<uint8_t> encode_bytes(const Sequence& s, const EncoderOptions& o) {
+  auto src = make_memory_source(s);
+  std::vector<uint8_t> bytes;
+  auto r = encode_memory(*src, &bytes, o);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return bytes;
+}
+
+// fuzz/regressions/roundtrip/{first-frame-one-point-*,paper-quality-30}:
+// steps from a bounding box of 0 (every vertex of frame 0 at one point),
+// from --quality near 40, or for a mesh far from the origin, were finer than
+// the decoder's value range allows (2^26 steps, 2^28 for the paper profile):
+// every value was clamped and decoded wrong, or the paper profile's LF
+// differences went beyond what the decoder accepts. The encoder now keeps
+// every step above the largest value of its subband / 2^25 (2^27).
+TEST(Robustness, StepsStayWithinTheDecodersRange) {
+  for (Profile p : {Profile::kDefault, Profile::kPaper}) {
+    Sequence s = testing::make_wave_sequence(5, 4, 9);
+    for (uint32_t v = 0; v < s.info.vertex_count; ++v) {
+      for (size_t a = 0; a < 3; ++a) s.positions[3 * v + a] = 0.0f;
+    }
+    for (size_t i = 0; i < s.positions.size(); ++i) s.positions[i] += 10.0f * static_cast<float>(1 + i % 3);
+    EncoderOptions o;
+    o.profile = p;
+    o.clusters = 1;
+    o.gof = 4;
+    o.levels = 2;
+    EXPECT_LT(max_error(s, round_trip(s, o)), 1e-4) << "first frame one point, profile " << int(p);
+
+    Sequence w = testing::make_wave_sequence(5, 4, 9);
+    o.quality = 39;
+    EXPECT_LT(max_error(w, round_trip(w, o)), 1e-5) << "quality 39, profile " << int(p);
+  }
+}
+
+// fuzz/regressions/roundtrip/{rate-unreachable-inf-step,paper-rate-zero-step*}:
+// a rate target below what the framing alone costs drove the allocation to
+// an infinite step (default profile) or one that rounds to 0 in float
+// (paper profile); the decoder rightly refused those files.
+TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
+  auto scaled = [](uint32_t vertices, uint32_t frames, float scale) {
+    Sequence s = testing::make_wave_sequence(vertices, 2, frames);
+    for (float& x : s.positions) x *= scale;
+    return s;
+  };
+  {
+    const Sequence s = scaled(3, 32, 1e5f);
+    EncoderOptions o;
+    o.gof = 4;
+    o.levels = 2;
+    o.clusters = 4;
+    o.compensation = false;
+    o.target_bpvf = 0.4;
+    expect_valid_steps(encode_bytes(s, o));
+  }
+  {
+    const Sequence s = scaled(29, 32, 100.0f);
+    EncoderOptions o;
+    o.profile = Profile::kPaper;
+    o.gof = 1;
+    o.levels = 0;
+    o.target_bpvf = 6.4;
+    expect_valid_steps(encode_bytes(s, o));
+  }
+  {
+    const Sequence s = scaled(27, 26, 5e5f);
+    EncoderOptions o;
+    o.profile = Profile::kPaper;
+    o.gof = 8;
+    o.levels = 2;
+    o.clusters = 7;
+    o.compensation = false;
+    o.two_pass = false;
+    o.target_kg = 0.08;
+    expect_valid_steps(encode_bytes(s, o));
+  }
+}
+
 }  // namespace
 }  // namespace meshseq::codec
