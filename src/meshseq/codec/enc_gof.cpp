@@ -214,7 +214,13 @@ std::span<const uint8_t> GofEncoder::labels(const GofPayload& g, const Carry& ca
 
 void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, std::vector<float>& frames, uint32_t total,
                             Carry& carry) {
-  const bool use = h_.compensation && total > 1;
+  // A fine fixed quantization of the vectors (2^-16 of the bounding-box
+  // diagonal): far below any useful coefficient step, and the decoder undoes
+  // exactly what the encoder subtracts whatever the step. A first frame of
+  // one point (diagonal 0) gives no step: then no compensation, and one
+  // cluster, which is what the decoder expects of a chunk without vectors.
+  const float step = h_.bbox_diagonal * (1.0f / 65536.0f);
+  const bool use = h_.compensation && total > 1 && step > 0.0f;
   std::vector<uint32_t> reference(total, 0);
   if (layout.has_lookahead && h_.lookahead_reference == static_cast<uint8_t>(LookaheadReference::kLastFrame)) {
     reference[layout.frames] = layout.frames - 1;
@@ -232,11 +238,7 @@ void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, std::vector<
   } else {
     g.cluster_mode = ClusterMode::kSingle;
   }
-  // A fine fixed quantization of the vectors (2^-16 of the bounding-box
-  // diagonal): far below any useful coefficient step, and the decoder undoes
-  // exactly what the encoder subtracts whatever the step.
-  const float step = use ? h_.bbox_diagonal * (1.0f / 65536.0f) : 0.0f;
-  if (use && step > 0.0f) {
+  if (use) {
     g.displacements = estimate_displacements(frames, stride_, reference, carry.labels, clusters, step);
     g.displacements.lookahead_chained = layout.has_lookahead && reference[layout.frames] != 0;
   } else {

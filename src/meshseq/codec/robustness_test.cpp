@@ -181,5 +181,25 @@ TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
   }
 }
 
+// A first frame of one point (bounding-box diagonal 0) gives no
+// displacement step; with clusters (the paper profile's 4) the encoder still
+// sent labels and wrote one cluster's vectors, and the decoder, expecting a
+// vector per cluster, refused the file ("displacement vectors corrupt").
+// Found by StepsStayWithinTheDecodersRange with the paper's default clusters.
+TEST(Robustness, FirstFrameOfOnePointWithClustersDecodes) {
+  Sequence s = testing::make_wave_sequence(5, 4, 9);
+  for (uint32_t v = 0; v < s.info.vertex_count; ++v) {
+    for (size_t a = 0; a < 3; ++a) s.positions[3 * v + a] = 0.5f;
+  }
+  for (Profile p : {Profile::kPaper, Profile::kDefault}) {
+    EncoderOptions o;
+    o.profile = p;
+    o.clusters = 4;
+    o.gof = 4;
+    o.levels = 2;
+    EXPECT_LT(max_error(s, round_trip(s, o)), 1e-4) << "profile " << int(p);
+  }
+}
+
 }  // namespace
 }  // namespace meshseq::codec
