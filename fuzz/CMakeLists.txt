@@ -1,6 +1,7 @@
 # Fuzz targets (fuzz_targets.h). The targets are a library built in every
 # configuration: the test suite replays fuzz/regressions/ and fuzz/corpus/
-# through them (fuzz_replay_test), and fuzz_make_corpus writes the seeds.
+# through them (fuzz_replay_test; fuzz_replay TARGET FILE... for triage), and
+# fuzz_make_corpus writes the seeds.
 # With MESHSEQ_FUZZ=ON (clang; the top-level CMakeLists.txt adds
 # -fsanitize=fuzzer-no-link,address,undefined everywhere) each target also
 # becomes a libFuzzer executable fuzz_<target>; scripts/fuzz.sh runs them.
@@ -17,6 +18,8 @@ target_link_libraries(meshseq_fuzz_targets PUBLIC meshseq_lib)
 
 add_executable(fuzz_make_corpus make_corpus.cpp)
 target_link_libraries(fuzz_make_corpus PRIVATE meshseq_lib)
+add_executable(fuzz_replay replay_main.cpp)
+target_link_libraries(fuzz_replay PRIVATE meshseq_fuzz_targets)
 
 meshseq_add_test(fuzz_replay_test SOURCES replay_test.cpp LIBS meshseq_fuzz_targets)
 if(TARGET fuzz_replay_test)
