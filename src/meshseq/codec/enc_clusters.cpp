@@ -5,6 +5,8 @@
 #include <limits>
 #include <random>
 
+#include "meshseq/codec/coefficient_coder.h"
+
 namespace meshseq::codec {
 namespace {
 
@@ -148,7 +150,8 @@ Displacements estimate_displacements(std::span<const float> frames, size_t strid
       for (int a = 0; a < 3; ++a) {
         const double mean = members[c] ? sum[c * 3 + a] / static_cast<double>(members[c]) : 0.0;
         d.q[(size_t{t} * clusters + c) * 3 + static_cast<size_t>(a)] =
-            static_cast<int32_t>(std::clamp(std::nearbyint(mean / step), -1e9, 1e9));
+            static_cast<int32_t>(std::clamp(std::nearbyint(mean / step), -double{kMaxQuantized},
+                                            double{kMaxQuantized}));
       }
     }
   }

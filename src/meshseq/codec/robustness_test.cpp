@@ -201,5 +201,33 @@ TEST(Robustness, FirstFrameOfOnePointWithClustersDecodes) {
   }
 }
 
+// The displacement step is 2^-16 of the first frame's diagonal, so motion
+// of more than 4096 diagonals (a first frame of nearly one point) made
+// vectors beyond the decoder's +-2^28 (the encoder clamped at +-1e9), and
+// the decoder refused the file. Vectors are now clamped to the decoder's
+// range; the compensation stays exact (both sides apply the same vectors).
+TEST(Robustness, DisplacementsStayWithinTheDecodersRange) {
+  Sequence s;
+  s.info.vertex_count = 4;
+  s.info.frame_count = 5;
+  s.connectivity = {4, {{0, 1, 2}, {0, 2, 3}}};
+  s.positions.resize(4 * 3 * 5);
+  for (uint32_t k = 0; k < 5; ++k) {
+    for (uint32_t v = 0; v < 4; ++v) {
+      for (uint32_t a = 0; a < 3; ++a) {
+        s.positions[(k * 4 + v) * 3 + a] = (k == 0 ? 1e-6f * static_cast<float>(v) : static_cast<float>(k * (v + 1))) + a;
+      }
+    }
+  }
+  for (Profile p : {Profile::kPaper, Profile::kDefault}) {
+    EncoderOptions o;
+    o.profile = p;
+    o.gof = 4;
+    o.levels = 2;
+    o.quality = 12;
+    EXPECT_LT(max_error(s, round_trip(s, o)), 0.01) << "profile " << int(p);
+  }
+}
+
 }  // namespace
 }  // namespace meshseq::codec
