@@ -1,0 +1,233 @@
+// Regression tests for what the fuzz targets found in the codec (fuzz/,
+// docs/ROBUSTNESS.md). Each replays the failing case in a minimal form; the
+// fuzzer's own inputs are in fuzz/regressions/ (replayed by fuzz_replay_test).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "meshseq/codec/decoder.h"
+#include "meshseq/codec/encoder.h"
+#include "meshseq/codec/spatial_coder.h"
+#include "meshseq/testing/testing.h"
+
+namespace meshseq::codec {
+namespace {
+
+class CollectSink final : public FrameSink {
+ public:
+  Status write_frame(std::span<const float> xyz) override {
+    frames.insert(frames.end(), xyz.begin(), xyz.end());
+    return {};
+  }
+  Status finish() override { return {}; }
+  std::vector<float> frames;
+};
+
+// Encodes, decodes, and checks that the decoder's frames are the encoder's
+// reconstruction; returns the decoded frames.
+std::vector<float> round_trip(const Sequence& s, const EncoderOptions& o) {
+  auto src = make_memory_source(s);
+  std::vector<uint8_t> bytes;
+  CollectSink recon;
+  auto r = encode_memory(*src, &bytes, o, &recon);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  EXPECT_TRUE(d.ok()) << d.status().message();
+  if (!r.ok() || !d.ok()) return {};
+  const size_t stride = s.info.floats_per_frame();
+  std::vector<float> out(stride * s.info.frame_count);
+  for (uint32_t k = 0; k < s.info.frame_count; ++k) {
+    Status st = (*d)->read_frame(k, std::span<float>(out).subspan(k * stride, stride));
+    EXPECT_TRUE(st.ok()) << st.message();
+  }
+  EXPECT_EQ(recon.frames.size(), out.size());
+  if (recon.frames.size() == out.size()) {
+    EXPECT_EQ(std::memcmp(recon.frames.data(), out.data(), out.size() * sizeof(float)), 0)
+        << "the decoder's frames differ from the encoder's reconstruction";
+  }
+  return out;
+}
+
+double max_error(const Sequence& s, const std::vector<float>& decoded) {
+  double e = 0;
+  for (size_t i = 0; i < decoded.size() && i < s.positions.size(); ++i) {
+    e = std::max(e, std::fabs(double{decoded[i]} - s.positions[i]));
+  }
+  return decoded.size() == s.positions.size() ? e : INFINITY;
+}
+
+// fuzz/regressions/roundtrip/spatial-residual-beyond-2p20: the spatial coder
+// wrote residuals of more than 2^20 steps as 2^20 (the magnitude it clamps
+// for its contexts), so the decoder's values differed from the encoder's.
+TEST(Robustness, SpatialResidualsBeyond2To20RoundTrip) {
+  const CodingGraph graph = make_index_graph(2);
+  std::vector<int32_t> values = {(1 << 21) * 16, -(1 << 25) * 16, 3 * 16, 5 * 16, 0, -((1 << 26) - 1) * 16};
+  Predictors predictors = {0, 0, 0};  // kZero: the residual is the value
+  SpatialFrame f;
+  f.values = values.data();
+  f.predictors = &predictors;
+  const std::vector<uint8_t> bytes = encode_spatial(std::span<const SpatialFrame>(&f, 1), graph, true);
+  std::vector<int32_t> decoded(values.size(), 0);
+  Predictors decoded_predictors{};
+  SpatialFrame d;
+  d.values = decoded.data();
+  d.predictors = &decoded_predictors;
+  ASSERT_TRUE(decode_spatial(bytes, std::span<const SpatialFrame>(&d, 1), graph, true));
+  EXPECT_EQ(decoded, values);
+
+  // End to end: a mesh 1000 units from the origin at quality 14 (its first
+  // LF value is 2^23 steps from the prediction 0).
+  Sequence s = testing::make_wave_sequence(5, 4, 9);
+  for (size_t i = 0; i < s.positions.size(); i += 3) s.positions[i] += 1000.0f;
+  EncoderOptions o;
+  o.quality = 14;
+  o.gof = 4;
+  o.levels = 2;
+  const std::vector<float> out = round_trip(s, o);
+  // One step of the first frame's diagonal (about 1.4) per level, generously.
+  EXPECT_LT(max_error(s, out), 4 * 1.5 * std::exp2(-14.0));
+}
+
+// Every step of a file is a positive number.
+void expect_valid_steps(const std::vector<uint8_t>& bytes) {
+  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  auto r = (*d)->report();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  for (const auto& g : r->gofs) {
+    for (float s : g.steps.lf) EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
+    for (const auto& level : g.steps.hf) {
+      for (float s : level) EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
+    }
+  }
+}
+
+std::vector<uint8_t> encode_bytes(const Sequence& s, const EncoderOptions& o) {
+  auto src = make_memory_source(s);
+  std::vector<uint8_t> bytes;
+  auto r = encode_memory(*src, &bytes, o);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return bytes;
+}
+
+// fuzz/regressions/roundtrip/{first-frame-one-point-*,paper-quality-30}:
+// steps from a bounding box of 0 (every vertex of frame 0 at one point),
+// from --quality near 40, or for a mesh far from the origin, were finer than
+// the decoder's value range allows (2^26 steps, 2^28 for the paper profile):
+// every value was clamped and decoded wrong, or the paper profile's LF
+// differences went beyond what the decoder accepts. The encoder now keeps
+// every step above the largest value of its subband / 2^25 (2^27).
+TEST(Robustness, StepsStayWithinTheDecodersRange) {
+  for (Profile p : {Profile::kDefault, Profile::kPaper}) {
+    Sequence s = testing::make_wave_sequence(5, 4, 9);
+    for (uint32_t v = 0; v < s.info.vertex_count; ++v) {
+      for (size_t a = 0; a < 3; ++a) s.positions[3 * v + a] = 0.0f;
+    }
+    for (size_t i = 0; i < s.positions.size(); ++i) s.positions[i] += 10.0f * static_cast<float>(1 + i % 3);
+    EncoderOptions o;
+    o.profile = p;
+    o.clusters = 1;
+    o.gof = 4;
+    o.levels = 2;
+    EXPECT_LT(max_error(s, round_trip(s, o)), 1e-4) << "first frame one point, profile " << int(p);
+
+    Sequence w = testing::make_wave_sequence(5, 4, 9);
+    o.quality = 39;
+    EXPECT_LT(max_error(w, round_trip(w, o)), 1e-5) << "quality 39, profile " << int(p);
+  }
+}
+
+// fuzz/regressions/roundtrip/{rate-unreachable-inf-step,paper-rate-zero-step*}:
+// a rate target below what the framing alone costs drove the allocation to
+// an infinite step (default profile) or one that rounds to 0 in float
+// (paper profile); the decoder rightly refused those files.
+TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
+  auto scaled = [](uint32_t vertices, uint32_t frames, float scale) {
+    Sequence s = testing::make_wave_sequence(vertices, 2, frames);
+    for (float& x : s.positions) x *= scale;
+    return s;
+  };
+  {
+    const Sequence s = scaled(3, 32, 1e5f);
+    EncoderOptions o;
+    o.gof = 4;
+    o.levels = 2;
+    o.clusters = 4;
+    o.compensation = false;
+    o.target_bpvf = 0.4;
+    expect_valid_steps(encode_bytes(s, o));
+  }
+  {
+    const Sequence s = scaled(29, 32, 100.0f);
+    EncoderOptions o;
+    o.profile = Profile::kPaper;
+    o.gof = 1;
+    o.levels = 0;
+    o.target_bpvf = 6.4;
+    expect_valid_steps(encode_bytes(s, o));
+  }
+  {
+    const Sequence s = scaled(27, 26, 5e5f);
+    EncoderOptions o;
+    o.profile = Profile::kPaper;
+    o.gof = 8;
+    o.levels = 2;
+    o.clusters = 7;
+    o.compensation = false;
+    o.two_pass = false;
+    o.target_kg = 0.08;
+    expect_valid_steps(encode_bytes(s, o));
+  }
+}
+
+// A first frame of one point (bounding-box diagonal 0) gives no
+// displacement step; with clusters (the paper profile's 4) the encoder still
+// sent labels and wrote one cluster's vectors, and the decoder, expecting a
+// vector per cluster, refused the file ("displacement vectors corrupt").
+// Found by StepsStayWithinTheDecodersRange with the paper's default clusters.
+TEST(Robustness, FirstFrameOfOnePointWithClustersDecodes) {
+  Sequence s = testing::make_wave_sequence(5, 4, 9);
+  for (uint32_t v = 0; v < s.info.vertex_count; ++v) {
+    for (size_t a = 0; a < 3; ++a) s.positions[3 * v + a] = 0.5f;
+  }
+  for (Profile p : {Profile::kPaper, Profile::kDefault}) {
+    EncoderOptions o;
+    o.profile = p;
+    o.clusters = 4;
+    o.gof = 4;
+    o.levels = 2;
+    EXPECT_LT(max_error(s, round_trip(s, o)), 1e-4) << "profile " << int(p);
+  }
+}
+
+// The displacement step is 2^-16 of the first frame's diagonal, so motion
+// of more than 4096 diagonals (a first frame of nearly one point) made
+// vectors beyond the decoder's +-2^28 (the encoder clamped at +-1e9), and
+// the decoder refused the file. Vectors are now clamped to the decoder's
+// range; the compensation stays exact (both sides apply the same vectors).
+TEST(Robustness, DisplacementsStayWithinTheDecodersRange) {
+  Sequence s;
+  s.info.vertex_count = 4;
+  s.info.frame_count = 5;
+  s.connectivity = {4, {{0, 1, 2}, {0, 2, 3}}};
+  s.positions.resize(4 * 3 * 5);
+  for (uint32_t k = 0; k < 5; ++k) {
+    for (uint32_t v = 0; v < 4; ++v) {
+      for (uint32_t a = 0; a < 3; ++a) {
+        s.positions[(k * 4 + v) * 3 + a] = (k == 0 ? 1e-6f * static_cast<float>(v) : static_cast<float>(k * (v + 1))) + a;
+      }
+    }
+  }
+  for (Profile p : {Profile::kPaper, Profile::kDefault}) {
+    EncoderOptions o;
+    o.profile = p;
+    o.gof = 4;
+    o.levels = 2;
+    o.quality = 12;
+    EXPECT_LT(max_error(s, round_trip(s, o)), 0.01) << "profile " << int(p);
+  }
+}
+
+}  // namespace
+}  // namespace meshseq::codec
