@@ -75,7 +75,7 @@ void gof_payload(Bytes& in) {
       first_frame.push_back(std::isnan(x) ? 0.0f : x);
     }
   }
-  const CodingGraph graph = coding_graph_for(h, c);
+  const CodingGraph graph = coding_graph_for(h, c, {});
   const std::span<const uint8_t> payload = in.rest();
   auto p = decode_gof_payload(payload, h, g, previous_labels, graph, first_frame, depth);
   if (!p.ok()) {
@@ -140,6 +140,8 @@ void coefficient_decoders(Bytes& in) {
     g.index = in.flag() ? 0 : 1;
     g.frames = frames;
     g.q = q;
+    g.steps.lf = {1.0f, 1.0f, 1.0f};
+    g.steps.hf.assign(levels, {1.0f, 1.0f, 1.0f});
     const bool lf = levels == 0 || in.flag();
     std::vector<int32_t> reference;
     if (lf && in.flag()) {

@@ -120,7 +120,7 @@ void entropy_seeds(const std::string& name, std::span<const uint8_t> file) {
   if (h.vertex_count > 48 || c.triangles.size() > 63 || h.levels > 4) die(name + ": too big for entropy seeds");
   const uint32_t gof = h.gof_size < h.frame_count ? h.gof_size : ((h.gof_size + (1u << h.levels) - 1) >> h.levels) << h.levels;
   if ((gof >> h.levels) > 4 || h.frame_count > 8 * gof) die(name + ": GOF layout not expressible");
-  const codec::CodingGraph graph = codec::coding_graph_for(h, c);
+  const codec::CodingGraph& graph = d->coding_graph();
   std::vector<uint8_t> labels;
   uint32_t g = 0;
   for (const auto& [type, payload] : chunks(file)) {

@@ -43,6 +43,8 @@ class Decoder final : public FrameSource {
 
   const SequenceInfo& info() const override { return info_; }
   const Connectivity* connectivity() const override { return &connectivity_; }
+  // The vertex order and neighbourhoods the geometry is coded in (tools and fuzz seeds).
+  const CodingGraph& coding_graph() const { return graph_; }
   Status read_frame(uint32_t index, std::span<float> xyz) override;
 
   const FileHeader& header() const { return header_; }
