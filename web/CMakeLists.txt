@@ -1,0 +1,50 @@
+# The web viewer (web/): the WASM decoder's build and the web tests.
+# Included from tools/CMakeLists.txt (it needs the meshseq target).
+
+# `meshseq view` finds the viewer in the source tree unless told otherwise.
+target_compile_definitions(meshseq PRIVATE "MESHSEQ_SOURCE_WEB_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}\"")
+
+# MESHSEQ_BUILD_WASM: AUTO (default) builds the WASM decoder into web/dist
+# with the native build when emcc is installed (not in sanitizer or fuzz
+# builds); ON requires emcc; OFF never builds it.
+set(MESHSEQ_BUILD_WASM AUTO CACHE STRING "Build the WASM decoder into web/dist: AUTO, ON or OFF")
+find_program(MESHSEQ_EMCC emcc)
+set(_wasm OFF)
+if(MESHSEQ_BUILD_WASM STREQUAL "ON")
+  if(NOT MESHSEQ_EMCC)
+    message(FATAL_ERROR "MESHSEQ_BUILD_WASM=ON but emcc was not found (apt-get install emscripten)")
+  endif()
+  set(_wasm ON)
+elseif(MESHSEQ_BUILD_WASM STREQUAL "AUTO" AND MESHSEQ_EMCC AND NOT MESHSEQ_SANITIZE AND NOT MESHSEQ_FUZZ)
+  set(_wasm ON)
+endif()
+if(_wasm)
+  # scripts/build_wasm.sh is incremental (its own CMake build in wasm/), so
+  # this target always runs and does nothing when nothing changed. One job:
+  # it runs beside the native compilation.
+  add_custom_target(meshseq_wasm ALL
+    COMMAND ${CMAKE_COMMAND} -E env MESHSEQ_WASM_BUILD_DIR=${CMAKE_BINARY_DIR}/wasm MESHSEQ_WASM_JOBS=1
+            ${CMAKE_SOURCE_DIR}/scripts/build_wasm.sh
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    COMMENT "WASM decoder (scripts/build_wasm.sh -> web/dist)"
+    VERBATIM)
+endif()
+
+if(NOT MESHSEQ_BUILD_TESTS)
+  return()
+endif()
+# web/test/run.sh skips (exit 77, with the reason) where node, the WASM
+# build, node_modules or chromium are missing.
+set(_web_env
+  "MESHSEQ_BINARY=${CMAKE_BINARY_DIR}/tools/meshseq"
+  "MESHSEQ_DATA_DIR=${MESHSEQ_DATA_DIR}"
+  "MESHSEQ_WEB_TEST_DIR=${CMAKE_BINARY_DIR}/web-test")
+add_test(NAME web_prepare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh prepare)
+add_test(NAME web_wasm_decoder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh node)
+add_test(NAME web_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh browser)
+set_tests_properties(web_prepare PROPERTIES FIXTURES_SETUP web_data)
+set_tests_properties(web_wasm_decoder web_browser PROPERTIES FIXTURES_REQUIRED web_data)
+set_tests_properties(web_prepare web_wasm_decoder web_browser PROPERTIES
+  ENVIRONMENT "${_web_env}" SKIP_RETURN_CODE 77 TIMEOUT 300)
+# The browser test and the throughput figures want a quiet machine.
+set_tests_properties(web_browser PROPERTIES RUN_SERIAL TRUE)

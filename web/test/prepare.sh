@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Makes the files the web tests read, in $MESHSEQ_WEB_TEST_DIR, with the
+# native tool: the generated sample (demo: sample.glb, sample.msq) and, where
+# ../shared/data is present, chicken at KG 0.2 %; each .msq decoded natively to
+# .pc2 (the bits the WASM decoder must equal) and evaluated (`eval --json`: the
+# KG error the viewer must show). Redone when the meshseq binary is newer.
+set -euo pipefail
+bin=${MESHSEQ_BINARY:?}
+dir=${MESHSEQ_WEB_TEST_DIR:?}
+data=${MESHSEQ_DATA_DIR:-}
+mkdir -p "$dir"
+fresh() { [ -f "$1" ] && [ "$1" -nt "$bin" ]; }
+
+if ! fresh "$dir/sample.eval.json"; then
+  "$bin" demo -o "$dir/demo" >/dev/null
+  cp "$dir/demo/sample.glb" "$dir/demo/sample.msq" "$dir/"
+  "$bin" decode -i "$dir/sample.msq" -o "$dir/sample.native.pc2" -y >/dev/null
+  "$bin" eval -i "$dir/sample.glb" -t "$dir/sample.msq" --json >"$dir/sample.eval.json"
+fi
+echo "prepare: sample ready"
+
+chicken=$data/chicken
+if [ -f "$chicken/chicken.pc2" ] && [ -f "$chicken/chicken.obj" ]; then
+  if ! fresh "$dir/chicken.eval.json"; then
+    "$bin" encode -i "$chicken/chicken.pc2" --mesh "$chicken/chicken.obj" -o "$dir/chicken.msq" --kg 0.2 -y >/dev/null
+    "$bin" decode -i "$dir/chicken.msq" -o "$dir/chicken.native.pc2" -y >/dev/null
+    "$bin" eval -i "$chicken/chicken.pc2" -t "$dir/chicken.msq" --json >"$dir/chicken.eval.json"
+  fi
+  echo "prepare: chicken ready"
+else
+  echo "prepare: $chicken not found: the chicken tests will skip"
+fi
