@@ -2,20 +2,41 @@
 # Installs the Debian packages meshseq needs that are missing (run as root).
 # Build: compiler, CMake, GoogleTest, Google Benchmark, fmt, CLI11, JSON, glTF.
 # Benchmarks and their test: Draco (the per-frame baseline), xz, zstd, gnuplot.
+# Web viewer: emscripten (the WASM decoder; Debian's 3.1.6, uses the
+# machine's Node.js), chromium (the browser test); then `npm ci` in web/
+# (three.js, playwright-core, pinned by web/package-lock.json) when npm is
+# there and web/node_modules is missing or older than the lock file.
 set -euo pipefail
+web_npm() {
+  local web
+  web="$(dirname "$0")/../web"
+  if ! command -v npm >/dev/null; then
+    echo "deps: npm not found: the web viewer's packages are not installed (web tests will skip)" >&2
+    return 0
+  fi
+  if [ ! -f "$web/node_modules/.package-lock.json" ] || [ "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]; then
+    echo "deps: npm ci in web/"
+    (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+}
 packages=(
   g++ cmake make pkg-config
   libgtest-dev libbenchmark-dev
   libfmt-dev libcli11-dev nlohmann-json3-dev libtinygltf-dev
   libdraco-dev draco
   xz-utils zstd gnuplot-nox time
+  emscripten chromium
 )
+# npm for web/: the machine's Node.js may bring its own (NodeSource's nodejs
+# includes npm, and Debian's npm package would conflict with it).
+command -v npm >/dev/null || packages+=(npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#packages[@]} packages present"
+  web_npm
   exit 0
 fi
 if [ "$(id -u)" -ne 0 ]; then
@@ -28,3 +49,4 @@ apt-get install -y --no-install-recommends "${missing[@]}" || {
   apt-get update
   apt-get install -y --no-install-recommends "${missing[@]}"
 }
+web_npm

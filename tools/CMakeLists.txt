@@ -9,8 +9,13 @@ add_executable(meshseq
   cmd_encode.cpp
   cmd_decode.cpp
   cmd_demo.cpp
+  cmd_view.cpp
+  static_server.cpp
   report.cpp
 )
 target_link_libraries(meshseq PRIVATE meshseq_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS meshseq)
 meshseq_add_test(cli_test SOURCES cli_test.cpp LIBS meshseq_lib nlohmann_json::nlohmann_json)
+meshseq_add_test(view_test SOURCES view_test.cpp static_server.cpp LIBS meshseq_lib)
+# The web viewer and the WASM decoder (their build and tests; web/CMakeLists.txt).
+add_subdirectory(${CMAKE_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web)

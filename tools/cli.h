@@ -35,5 +35,6 @@ void add_eval(CLI::App& app, Action& action);
 void add_encode(CLI::App& app, Action& action);
 void add_decode(CLI::App& app, Action& action);
 void add_demo(CLI::App& app, Action& action);
+void add_view(CLI::App& app, Action& action);
 
 }  // namespace meshseq::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   add_eval(app, action);
   add_convert(app, action);
   add_demo(app, action);
+  add_view(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

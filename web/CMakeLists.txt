@@ -23,7 +23,7 @@ if(_wasm)
   # this target always runs and does nothing when nothing changed. One job:
   # it runs beside the native compilation.
   add_custom_target(meshseq_wasm ALL
-    COMMAND ${CMAKE_COMMAND} -E env MESHSEQ_WASM_BUILD_DIR=${CMAKE_BINARY_DIR}/wasm MESHSEQ_WASM_JOBS=1
+    COMMAND ${CMAKE_COMMAND} -E env --unset=MAKEFLAGS --unset=MFLAGS MESHSEQ_WASM_BUILD_DIR=${CMAKE_BINARY_DIR}/wasm MESHSEQ_WASM_JOBS=1
             ${CMAKE_SOURCE_DIR}/scripts/build_wasm.sh
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
     COMMENT "WASM decoder (scripts/build_wasm.sh -> web/dist)"
@@ -32,6 +32,10 @@ endif()
 
 if(NOT MESHSEQ_BUILD_TESTS)
   return()
+endif()
+# tools/view_test.cpp starts the CLI itself (it reads its output as it runs).
+if(TARGET view_test)
+  target_compile_definitions(view_test PRIVATE "MESHSEQ_TEST_BINARY=\"${CMAKE_BINARY_DIR}/tools/meshseq\"")
 endif()
 # web/test/run.sh skips (exit 77, with the reason) where node, the WASM
 # build, node_modules or chromium are missing.

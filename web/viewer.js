@@ -98,6 +98,28 @@ function fitCamera(positions) {
   camera.updateProjectionMatrix();
   controls.target.copy(sphere.center);
   controls.update();
+  followCenter = centroid(positions);
+}
+
+// Follow: the camera moves with the mesh's centroid (animations that travel,
+// like chicken crossing the road, stay in view).
+let followCenter = null;
+
+function centroid(positions) {
+  let x = 0, y = 0, z = 0;
+  const n = positions.length / 3;
+  for (let i = 0; i < positions.length; i += 3) { x += positions[i]; y += positions[i + 1]; z += positions[i + 2]; }
+  return new THREE.Vector3(x / n, y / n, z / n);
+}
+
+function follow(positions) {
+  if (!$('follow').checked || !followCenter) return;
+  const c = centroid(positions);
+  const delta = c.clone().sub(followCenter);
+  camera.position.add(delta);
+  controls.target.add(delta);
+  controls.update();
+  followCenter = c;
 }
 
 // Turbo colour map (Google's polynomial fit), as a lookup table in linear RGB.
@@ -166,6 +188,7 @@ function showFrame(k) {
   shownFrame = k;
   shownKey = key;
   setPositions(meshDecoded, state.frames[k]);
+  follow(state.frames[k]);
   if (heat) colourHeat(k);
   if (side) setPositions(meshOriginal, refFrame(k));
   updateFrameText();
@@ -282,7 +305,7 @@ function setStats() {
       const s = decodedMs / 1000;
       rows.push(['decode', `${decodedMs.toFixed(0)} ms in WASM: ${(h.frames / s).toFixed(0)} frames/s, ` +
         `${((h.frames * h.vertices) / s / 1e6).toFixed(2)} M vertices/s`, 'decode']);
-      rows.push(['first GOF', `shown after ${state.firstGofMs.toFixed(0)} ms`]);
+      rows.push(['first frames', `on screen ${state.firstGofMs.toFixed(0)} ms after opening (first GOF)`]);
     } else {
       rows.push(['decode', `${state.decodedFrames} / ${h.frames} frames…`, 'decode']);
     }
@@ -489,6 +512,7 @@ $('frame-slider').addEventListener('input', (e) => {
   state.time = k;
   setFrame(k);
 });
+$('follow').addEventListener('input', () => { if (state.frames[state.frame]) followCenter = centroid(state.frames[state.frame]); });
 for (const id of ['heat', 'side', 'wireframe', 'heat-scale']) $(id).addEventListener('input', () => { shownFrame = -1; setStats(); });
 document.addEventListener('keydown', (e) => {
   if (e.target instanceof HTMLInputElement && e.target.type !== 'checkbox' && e.target.type !== 'range') return;
