@@ -30,6 +30,13 @@ if(_wasm)
     VERBATIM)
 endif()
 
+# Native decode throughput, measured as bench/node_decode.mjs measures WASM
+# (bench/run.sh compares them).
+if(MESHSEQ_BUILD_BENCH)
+  add_executable(msq_decode_bench bench/native_decode.cpp)
+  target_link_libraries(msq_decode_bench PRIVATE meshseq_dec)
+endif()
+
 if(NOT MESHSEQ_BUILD_TESTS)
   return()
 endif()

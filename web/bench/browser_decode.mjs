@@ -1,0 +1,58 @@
+// WASM decode throughput in headless Chromium: node browser_decode.mjs FILE.msq [RUNS]
+// Serves FILE with `meshseq view` ($MESHSEQ_BINARY, default build/tools/meshseq),
+// loads msq.js in a blank page of the viewer's origin and decodes the file
+// RUNS times (default 5) in a worker-free loop on the page's thread (the same
+// WASM code the viewer's worker runs); prints the fastest run as JSON.
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import readline from 'node:readline';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const [file, runsArg] = process.argv.slice(2);
+const runs = Number(runsArg ?? 5);
+const bin = process.env.MESHSEQ_BINARY ?? path.join(here, '../../build/tools/meshseq');
+const server = spawn(bin, ['view', '-i', file], { stdio: ['ignore', 'pipe', 'inherit'] });
+const line = await new Promise((resolve) => readline.createInterface({ input: server.stdout }).once('line', resolve));
+const url = line.match(/(http:\/\/\S+)/)[1];
+const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'meshseq-bench-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: process.env.MESHSEQ_CHROMIUM ?? '/usr/bin/chromium', headless: true,
+  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+    '--disable-component-update', '--disable-sync'],
+});
+try {
+  const page = await context.newPage();
+  await page.goto(new URL('style.css', url).href);  // same origin, no viewer running
+  const msqUrl = new URL(new URL(url).searchParams.get('msq'), url).href;
+  const result = await page.evaluate(async ({ msqUrl, runs }) => {
+    const { MsqFile } = await import('/msq.js');
+    const bytes = await (await fetch(msqUrl)).arrayBuffer();
+    const once = async () => {
+      const start = performance.now();
+      const f = await MsqFile.open(bytes);
+      for (let g = 0; g < f.header.gofCount; ++g) f.decodeGof(g);
+      const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices };
+      f.close();
+      return r;
+    };
+    await once();
+    let best = null;
+    for (let i = 0; i < runs; ++i) {
+      const r = await once();
+      if (!best || r.seconds < best.seconds) best = r;
+    }
+    return { ...best, engine: navigator.userAgent.match(/Chrome\/[\d.]+/)?.[0] ?? 'chromium' };
+  }, { msqUrl, runs });
+  console.log(JSON.stringify({
+    engine: result.engine, file, runs, seconds: result.seconds, frames_per_second: result.frames / result.seconds,
+    mvertices_per_second: (result.frames * result.vertices) / result.seconds / 1e6,
+  }));
+} finally {
+  await context.close();
+  server.kill('SIGINT');
+  fs.rmSync(profile, { recursive: true, force: true });
+}

@@ -1,0 +1,33 @@
+// WASM decode throughput in Node: node node_decode.mjs FILE.msq [RUNS]
+// Opens the file and decodes every GOF, RUNS times (default 5); prints the
+// fastest run as JSON (seconds, frames/s, M vertices/s). A first untimed run
+// warms up the JIT and the WASM tier-up, as a player that decodes a long file
+// would be after its first GOFs.
+import fs from 'node:fs';
+import { MsqFile } from '../msq.js';
+
+const [file, runsArg] = process.argv.slice(2);
+const runs = Number(runsArg ?? 5);
+const b = fs.readFileSync(file);
+const bytes = b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
+
+async function once() {
+  const start = performance.now();
+  const f = await MsqFile.open(bytes);
+  for (let g = 0; g < f.header.gofCount; ++g) f.decodeGof(g);
+  const seconds = (performance.now() - start) / 1000;
+  const { frames, vertices } = f.header;
+  f.close();
+  return { seconds, frames, vertices };
+}
+
+await once();
+let best = null;
+for (let i = 0; i < runs; ++i) {
+  const r = await once();
+  if (!best || r.seconds < best.seconds) best = r;
+}
+console.log(JSON.stringify({
+  engine: `node ${process.version}`, file, runs, seconds: best.seconds,
+  frames_per_second: best.frames / best.seconds, mvertices_per_second: (best.frames * best.vertices) / best.seconds / 1e6,
+}));

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# WASM decode throughput in Node and in headless Chromium next to native
+# (BENCHMARKS.md, section WASM). One command, after scripts/build.sh:
+#   web/bench/run.sh [RUNS]
+# Encodes the real sequences at KG 0.2 % into build/web-bench/ (once), then
+# prints one markdown table row per sequence: the fastest of RUNS (default 7)
+# full decodes of the file in memory (open + every GOF) for each engine.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+runs=${1:-7}
+build=${MESHSEQ_BUILD_DIR:-build}
+bin=$build/tools/meshseq
+data=${MESHSEQ_DATA_DIR:-../shared/data}
+out=$build/web-bench
+mkdir -p "$out"
+export MESHSEQ_BINARY=$bin
+# field KEY: that top-level field of the JSON object on stdin.
+field() { node -e 'let s="";process.stdin.on("data",d=>s+=d).on("end",()=>console.log(JSON.parse(s)[process.argv[1]]))' "$1"; }
+echo "| sequence | frames x vertices | bytes | native ms | Node ms | Chromium ms | native / Node / Chromium M vertices/s |"
+echo "| --- | --- | --- | --- | --- | --- | --- |"
+for name in chicken cow horse-gallop samba; do
+  src=$data/$name/$name
+  [ -f "$src.pc2" ] || continue
+  msq=$out/$name.msq
+  [ -f "$msq" ] || "$bin" encode -i "$src.pc2" --mesh "$src.obj" -o "$msq" --kg 0.2 -y >/dev/null
+  n=$("$build/web/msq_decode_bench" "$msq" "$runs")
+  j=$(node web/bench/node_decode.mjs "$msq" "$runs")
+  c=$(node web/bench/browser_decode.mjs "$msq" "$runs")
+  info=$("$bin" info -i "$msq" --json)
+  frames=$(echo "$info" | field frames)
+  vertices=$(echo "$info" | field vertices)
+  bytes=$(stat -c %s "$msq")
+  ms() { echo "$1" | field seconds | awk '{printf "%.0f", $1 * 1000}'; }
+  mv() { echo "$1" | field mvertices_per_second | awk '{printf "%.2f", $1}'; }
+  echo "| $name | $frames x $vertices | $bytes | $(ms "$n") | $(ms "$j") | $(ms "$c") | $(mv "$n") / $(mv "$j") / $(mv "$c") |"
+done
