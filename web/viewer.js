@@ -91,10 +91,15 @@ function fitCamera(positions) {
   for (let i = 0; i < positions.length; i += 3) box.expandByPoint(v.set(positions[i], positions[i + 1], positions[i + 2]));
   const sphere = box.getBoundingSphere(new THREE.Sphere());
   const r = sphere.radius || 1;
-  const d = r / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2));
+  // Fit the narrower of the two fields of view, for a half-width (side by
+  // side) viewport, so the mesh fits either way.
+  const aspect = Math.max(1, canvas.clientWidth / 2) / Math.max(1, canvas.clientHeight);
+  const vfov = THREE.MathUtils.degToRad(camera.fov);
+  const hfov = 2 * Math.atan(Math.tan(vfov / 2) * aspect);
+  const d = r / Math.sin(Math.min(vfov, hfov) / 2);
   camera.near = d / 100;
   camera.far = d * 100;
-  camera.position.copy(sphere.center).add(new THREE.Vector3(0.35, 0.25, 1).normalize().multiplyScalar(d * 1.1));
+  camera.position.copy(sphere.center).add(new THREE.Vector3(0.35, 0.25, 1).normalize().multiplyScalar(0.8 * d));
   camera.updateProjectionMatrix();
   controls.target.copy(sphere.center);
   controls.update();
@@ -336,7 +341,7 @@ function setStats() {
   const max = heatScaleMax();
   $('legend').hidden = !($('heat').checked && state.ref);
   $('legend-max').textContent = max > 0 ? `${max.toPrecision(3)}${h?.bboxDiagonal ? ` (${((100 * max) / h.bboxDiagonal).toPrecision(2)} % of diagonal)` : ''}` : '';
-  $('heat-scale-value').textContent = `${$('heat-scale').value} % of max`;
+  $('heat-scale-value').textContent = `${$('heat-scale').value} %`;
 }
 
 function setStatus(kind, text) {

@@ -102,7 +102,7 @@ function readEval(name) {
 
 test('meshseq view: plays, shows the KG error of meshseq eval, heat map side by side', { timeout: 240000 }, async () => {
   const name = haveChicken ? 'chicken' : 'sample';
-  if (!haveChicken) console.log(`# chicken not available (${chickenPc2}): using the generated sample`);
+  if (!haveChicken) console.log(`chicken not available (${chickenPc2}): using the generated sample`);
   const { page, problems } = await newPage();
   await page.goto(url);
   await waitReady(page);
@@ -115,7 +115,7 @@ test('meshseq view: plays, shows the KG error of meshseq eval, heat map side by 
   const frames = await page.evaluate(() => window.meshseqViewer.frames);
   const decodeMs = await page.evaluate(() => window.meshseqViewer.decodeMs);
   const vertices = await page.evaluate(() => window.meshseqViewer.header.vertices);
-  console.log(`# Chromium WASM decode of ${name}: ${frames} frames in ${decodeMs.toFixed(1)} ms = ` +
+  console.log(`Chromium WASM decode of ${name}: ${frames} frames in ${decodeMs.toFixed(1)} ms = ` +
     `${(frames / (decodeMs / 1000)).toFixed(0)} frames/s, ${((frames * vertices) / (decodeMs / 1000) / 1e6).toFixed(2)} M vertices/s`);
 
   // Play: the frame counter advances.
@@ -141,7 +141,7 @@ test('meshseq view: plays, shows the KG error of meshseq eval, heat map side by 
   const shot = path.join(dir, `${name}-heatmap.png`);
   await page.screenshot({ path: shot });
   assert.ok(fs.statSync(shot).size > 10000);
-  console.log(`# screenshot: ${shot}`);
+  console.log(`screenshot: ${shot}`);
   assert.deepEqual(problems, []);
   await page.close();
 });

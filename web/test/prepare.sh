@@ -16,6 +16,11 @@ if ! fresh "$dir/sample.eval.json"; then
   cp "$dir/demo/sample.glb" "$dir/demo/sample.msq" "$dir/"
   "$bin" decode -i "$dir/sample.msq" -o "$dir/sample.native.pc2" -y >/dev/null
   "$bin" eval -i "$dir/sample.glb" -t "$dir/sample.msq" --json >"$dir/sample.eval.json"
+  # The original in the other formats the viewer reads (reference.test.mjs).
+  "$bin" convert -i "$dir/sample.glb" -o "$dir/sample.pc2" -y >/dev/null
+  "$bin" convert -i "$dir/sample.glb" -o "$dir/sample.mdd" -y >/dev/null
+  rm -rf "$dir/sample-obj"
+  "$bin" convert -i "$dir/sample.glb" -o "$dir/sample-obj/" -y >/dev/null
 fi
 echo "prepare: sample ready"
 

@@ -21,7 +21,7 @@ case $step in
   prepare) exec "$web/test/prepare.sh" ;;
   # Emscripten 3.1.6's glue under Node 20 wants --no-experimental-fetch; our
   # module hands it the binary, but keep the documented setting.
-  node) exec node --no-experimental-fetch --test "$web/test/wasm_decoder.test.mjs" ;;
+  node) exec node --no-experimental-fetch --test "$web/test/wasm_decoder.test.mjs" "$web/test/reference.test.mjs" ;;
   browser)
     [ -d "$web/node_modules/three" ] && [ -d "$web/node_modules/playwright-core" ] ||
       skip "three / playwright-core are not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
