@@ -27,7 +27,10 @@ struct Handle {
   uint32_t size = 0;
   std::unique_ptr<Decoder> decoder;
   std::span<const float> gof;  // the frames of the GOF decoded last
-  ~Handle() { std::free(bytes); }
+  ~Handle() {
+    decoder.reset();  // it reads `bytes` through its source: free them last
+    std::free(bytes);
+  }
 };
 
 std::string& last_error() {
