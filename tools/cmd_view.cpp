@@ -36,17 +36,25 @@ struct ViewArgs {
 
 // What a built viewer folder must hold (scripts/build_wasm.sh, npm ci in web/).
 constexpr const char* kRequiredViewerFiles[] = {
-    "index.html", "viewer.js", "msq.js", "msq_worker.js", "dist/msq_wasm.js", "dist/msq_wasm.wasm",
+    "index.html",
+    "viewer.js",
+    "msq.js",
+    "msq_worker.js",
+    "dist/msq_wasm.js",
+    "dist/msq_wasm.wasm",
     "node_modules/three/build/three.module.js",
 };
 
 std::vector<std::string> viewer_candidates(const std::string& explicit_dir) {
   if (!explicit_dir.empty()) return {explicit_dir};
   std::vector<std::string> dirs;
-  if (const char* env = std::getenv("MESHSEQ_VIEWER_DIR"); env != nullptr && *env != '\0') return {env};
+  if (const char* env = std::getenv("MESHSEQ_VIEWER_DIR"); env != nullptr && *env != '\0')
+    return {env};
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) dirs.push_back((exe.parent_path() / ".." / "share" / "meshseq" / "viewer").lexically_normal().string());
+  if (!ec)
+    dirs.push_back(
+        (exe.parent_path() / ".." / "share" / "meshseq" / "viewer").lexically_normal().string());
   if (std::string(MESHSEQ_SOURCE_WEB_DIR).size() > 0) dirs.push_back(MESHSEQ_SOURCE_WEB_DIR);
   return dirs;
 }
@@ -66,9 +74,10 @@ StatusOr<fs::path> find_viewer(const std::string& explicit_dir) {
     if (missing.empty()) missing = (fs::path(dir) / first_missing).string();
   }
   if (missing.empty()) return IoError("no viewer folder known (pass --viewer DIR)");
-  return IoError("the web viewer is not built ({} is missing): run scripts/build_wasm.sh and `npm ci` in web/ "
-                 "(scripts/setup.sh does both), or pass --viewer DIR",
-                 missing);
+  return IoError(
+      "the web viewer is not built ({} is missing): run scripts/build_wasm.sh and `npm ci` in web/ "
+      "(scripts/setup.sh does both), or pass --viewer DIR",
+      missing);
 }
 
 void add_file(ServedFiles& files, const std::string& url, const fs::path& path) {
@@ -87,7 +96,8 @@ void add_folder(ServedFiles& files, const fs::path& root, const std::string& sub
     add_file(files, "/" + e.path().lexically_relative(root).generic_string(), e.path());
   };
   if (recursive) {
-    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) take(*it);
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+      take(*it);
   } else {
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) take(*it);
   }
@@ -119,10 +129,12 @@ extern "C" void on_stop_signal(int) {
 
 int run_view(const ViewArgs& a) {
   StatusOr<io::Format> format = io::format_from_path(a.input);
-  if (!format.ok() || *format != io::Format::kMsq) return usage_error(a.input + ": view takes a .msq file");
+  if (!format.ok() || *format != io::Format::kMsq)
+    return usage_error(a.input + ": view takes a .msq file");
   if (!a.reference.empty() && !viewer_reads_reference(a.reference)) {
-    return usage_error(a.reference + ": the viewer reads .pc2, .mdd, .glb and .gltf originals (OBJ sequences: "
-                                     "pick the files in the page)");
+    return usage_error(a.reference +
+                       ": the viewer reads .pc2, .mdd, .glb and .gltf originals (OBJ sequences: "
+                       "pick the files in the page)");
   }
   // Open both now, so a damaged or mismatched file fails here with one line
   // rather than in the browser.
@@ -134,8 +146,9 @@ int run_view(const ViewArgs& a) {
     const SequenceInfo& r = (*ref)->info();
     const SequenceInfo& d = (*decoder)->info();
     if (r.frame_count != d.frame_count || r.vertex_count != d.vertex_count) {
-      return report(InvalidArgument("{} has {} frames of {} vertices but {} has {} of {}", a.reference, r.frame_count,
-                                    r.vertex_count, a.input, d.frame_count, d.vertex_count));
+      return report(InvalidArgument("{} has {} frames of {} vertices but {} has {} of {}",
+                                    a.reference, r.frame_count, r.vertex_count, a.input,
+                                    d.frame_count, d.vertex_count));
     }
   }
   StatusOr<fs::path> viewer = find_viewer(a.viewer);
@@ -159,8 +172,10 @@ int run_view(const ViewArgs& a) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  std::printf("meshseq: viewer at http://127.0.0.1:%u/index.html%s\n", (*server)->port(), query.c_str());
-  std::printf("meshseq: serving %s from %s; Ctrl-C stops\n", msq_name.c_str(), viewer->string().c_str());
+  std::printf("meshseq: viewer at http://127.0.0.1:%u/index.html%s\n", (*server)->port(),
+              query.c_str());
+  std::printf("meshseq: serving %s from %s; Ctrl-C stops\n", msq_name.c_str(),
+              viewer->string().c_str());
   std::fflush(stdout);
   (*server)->run();
   g_server = nullptr;
@@ -171,9 +186,11 @@ int run_view(const ViewArgs& a) {
 
 void add_view(CLI::App& app, Action& action) {
   auto args = std::make_shared<ViewArgs>();
-  auto* cmd = app.add_subcommand("view", "show a .msq in the web viewer (serves it on 127.0.0.1, prints the URL)");
+  auto* cmd = app.add_subcommand(
+      "view", "show a .msq in the web viewer (serves it on 127.0.0.1, prints the URL)");
   cmd->add_option("-i,--input", args->input, "compressed file (.msq)")->required();
-  cmd->add_option("--ref", args->reference, "the original (.pc2, .mdd, .glb, .gltf): error heat map, side by side");
+  cmd->add_option("--ref", args->reference,
+                  "the original (.pc2, .mdd, .glb, .gltf): error heat map, side by side");
   cmd->add_option("--port", args->port, "port on 127.0.0.1 (default: a free one)");
   cmd->add_option("--viewer", args->viewer, "folder of the built viewer (default: see docs)");
   cmd->callback([&action, args] { action = [args] { return run_view(*args); }; });

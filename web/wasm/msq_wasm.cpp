@@ -52,8 +52,8 @@ Handle* msq_open(uint8_t* bytes, uint32_t size, const char* name) {
   auto h = std::make_unique<Handle>();
   h->bytes = bytes;
   h->size = size;
-  auto source = std::make_unique<meshseq::MemoryByteSource>(
-      std::span<const uint8_t>(bytes, size), name != nullptr ? name : "input.msq");
+  auto source = std::make_unique<meshseq::MemoryByteSource>(std::span<const uint8_t>(bytes, size),
+                                                            name != nullptr ? name : "input.msq");
   auto decoder = Decoder::open(std::move(source));
   if (!decoder.ok()) {
     last_error() = decoder.status().message();
