@@ -5,7 +5,23 @@
 # RD benchmark (bench/rd): Eigen (the PCA baseline), python3 (its driver), GNU
 # time (peak memory). gltfpack comes from npm when node and npm are present
 # (optional: the benchmark says so when they are not).
+# Web viewer: emscripten (the WASM decoder; Debian's 3.1.6, uses the
+# machine's Node.js), chromium (the browser test); then `npm ci` in web/
+# (three.js, playwright-core, pinned by web/package-lock.json) when npm is
+# there and web/node_modules is missing or older than the lock file.
 set -euo pipefail
+web_npm() {
+  local web
+  web="$(dirname "$0")/../web"
+  if ! command -v npm >/dev/null; then
+    echo "deps: npm not found: the web viewer's packages are not installed (web tests will skip)" >&2
+    return 0
+  fi
+  if [ ! -f "$web/node_modules/.package-lock.json" ] || [ "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]; then
+    echo "deps: npm ci in web/"
+    (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+}
 packages=(
   g++ cmake make pkg-config
   libgtest-dev libbenchmark-dev
@@ -13,13 +29,18 @@ packages=(
   libdraco-dev draco
   xz-utils zstd gnuplot-nox time
   libeigen3-dev python3
+  emscripten chromium
 )
+# npm for web/: the machine's Node.js may bring its own (NodeSource's nodejs
+# includes npm, and Debian's npm package would conflict with it).
+command -v npm >/dev/null || packages+=(npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#packages[@]} packages present"
+  web_npm
   exit 0
 fi
 if [ "$(id -u)" -ne 0 ]; then
@@ -32,3 +53,4 @@ apt-get install -y --no-install-recommends "${missing[@]}" || {
   apt-get update
   apt-get install -y --no-install-recommends "${missing[@]}"
 }
+web_npm
