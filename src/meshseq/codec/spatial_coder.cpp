@@ -391,11 +391,6 @@ inline uint32_t residual_cost(int64_t r) {
 // four test sequences, best between 0.08 and 0.15).
 constexpr double kDeadZone = 0.12;
 
-inline int32_t to_fixed(double x, float step) {
-  const double v = std::nearbyint(x * kFractionOne / static_cast<double>(step));
-  return static_cast<int32_t>(std::clamp(v, -static_cast<double>(kMaxSpatialValue), static_cast<double>(kMaxSpatialValue)));
-}
-
 }  // namespace
 
 int64_t predict_value(Predictor p, const int32_t* cur, const int32_t* ref, const CodingGraph& graph, uint32_t j,
