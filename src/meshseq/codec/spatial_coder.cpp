@@ -112,63 +112,84 @@ int64_t spatial_prediction(Predictor p, const Spatial& s, const CodingGraph& g, 
   }
 }
 
-// All three axes of position j at once (one pass over the neighbours): the
-// hot path of coding. Equal to predict_value() axis by axis.
-inline __attribute__((always_inline)) void predict3(const Predictor chosen[3], const int32_t* cur, const int32_t* ref, const CodingGraph& g, uint32_t j,
-              bool lf, int64_t out[3]) {
-  const auto nb = g.causal(j);
-  const uint32_t n = static_cast<uint32_t>(nb.size());
-  bool any_temporal = false, any_spatial = false;
-  for (int a = 0; a < 3; ++a) {
-    any_temporal |= is_temporal(chosen[a]);
-    any_spatial |= chosen[a] != Predictor::kZero && chosen[a] != Predictor::kPrevious;
-  }
-  int64_t sum[3] = {0, 0, 0}, ref_sum[3] = {0, 0, 0};
-  if (any_spatial && n > 0) {
-    for (uint32_t p : nb) {
+// Sums over the causal neighbours of a position: of their values, of their
+// reference values, and of their residual magnitudes (mag3), in one pass.
+struct NeighbourSums {
+  int64_t sum[3] = {0, 0, 0};
+  int64_t ref_sum[3] = {0, 0, 0};
+  uint32_t total = 0;
+};
+
+template <bool kValues, bool kReference, bool kMagnitudes>
+inline __attribute__((always_inline)) void sum_neighbours(const uint32_t* nb, uint32_t count, const int32_t* cur,
+                                                          const int32_t* ref, const uint32_t* mag3, NeighbourSums& s) {
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint32_t p = nb[i];
+    if constexpr (kMagnitudes) s.total += mag3[p];
+    if constexpr (kValues) {
       const int32_t* v = cur + 3 * size_t{p};
-      sum[0] += v[0], sum[1] += v[1], sum[2] += v[2];
+      s.sum[0] += v[0], s.sum[1] += v[1], s.sum[2] += v[2];
     }
-    if (any_temporal) {
-      for (uint32_t p : nb) {
-        const int32_t* v = ref + 3 * size_t{p};
-        ref_sum[0] += v[0], ref_sum[1] += v[1], ref_sum[2] += v[2];
-      }
+    if constexpr (kReference) {
+      const int32_t* v = ref + 3 * size_t{p};
+      s.ref_sum[0] += v[0], s.ref_sum[1] += v[1], s.ref_sum[2] += v[2];
     }
   }
-  const auto& t = g.parallelogram[j];
-  for (int a = 0; a < 3; ++a) {
-    const Predictor p = chosen[a];
-    if (p == Predictor::kZero) {
-      out[a] = 0;
-      continue;
+}
+
+// What the predictors of a frame's three axes need of the neighbours.
+struct Needs {
+  bool values = false, reference = false;
+  explicit Needs(const Predictor chosen[3]) {
+    for (int a = 0; a < 3; ++a) {
+      reference |= is_temporal(chosen[a]);
+      values |= chosen[a] != Predictor::kZero && chosen[a] != Predictor::kPrevious;
     }
-    if (p == Predictor::kPrevious) {
-      out[a] = j > 0 ? value_at(cur, j - 1, a) : 0;
-      continue;
-    }
-    const bool temporal = is_temporal(p);
-    const int32_t* r = temporal ? ref : nullptr;
-    int64_t base = temporal ? value_at(ref, j, a) : 0;
-    if (n == 0) {
-      // No coded neighbour: no change (temporal), the previous vertex (LF
-      // values) or nothing (HF).
-      out[a] = temporal ? base : (lf && j > 0 ? value_at(cur, j - 1, a) : 0);
-      continue;
-    }
-    const int64_t m = mean_of(temporal ? sum[a] - ref_sum[a] : sum[a], n);
-    int64_t pred = m;
-    if (t[0] >= 0 && (p == Predictor::kParallelogram || p == Predictor::kTemporalParallelogram ||
-                      p == Predictor::kMeanParallelogram)) {
-      auto at = [&](int32_t q) {
-        const int64_t v = value_at(cur, static_cast<uint32_t>(q), a);
-        return r ? v - value_at(r, static_cast<uint32_t>(q), a) : v;
-      };
-      const int64_t para = at(t[0]) + at(t[1]) - at(t[2]);
-      pred = p == Predictor::kMeanParallelogram ? mean_of(para + m, 2) : para;
-    }
-    out[a] = base + pred;
   }
+};
+
+// The prediction of one axis of position j from its n causal neighbours'
+// sums (as sum_neighbours() leaves them for Needs(chosen)).
+inline __attribute__((always_inline)) int64_t predict_axis(Predictor p, int a, const NeighbourSums& s, uint32_t n,
+                                                           const int32_t* cur, const int32_t* ref,
+                                                           const std::array<int32_t, 3>& t, uint32_t j, bool lf) {
+  if (p == Predictor::kZero) return 0;
+  if (p == Predictor::kPrevious) return j > 0 ? value_at(cur, j - 1, a) : 0;
+  const bool temporal = is_temporal(p);
+  const int64_t base = temporal ? value_at(ref, j, a) : 0;
+  if (n == 0) {
+    // No coded neighbour: no change (temporal), the previous vertex (LF
+    // values) or nothing (HF).
+    return temporal ? base : (lf && j > 0 ? value_at(cur, j - 1, a) : 0);
+  }
+  const int64_t m = mean_of(temporal ? s.sum[a] - s.ref_sum[a] : s.sum[a], n);
+  if (t[0] < 0 || p == Predictor::kMean || p == Predictor::kTemporalMean) return base + m;
+  auto at = [&](int32_t q) {
+    const int64_t v = value_at(cur, static_cast<uint32_t>(q), a);
+    return temporal ? v - value_at(ref, static_cast<uint32_t>(q), a) : v;
+  };
+  const int64_t para = at(t[0]) + at(t[1]) - at(t[2]);
+  if (p != Predictor::kMeanParallelogram) return base + para;
+  // mean_of(para + m, 2), in integers.
+  const int64_t h = para + m;
+  return base + (h >= 0 ? (h + 1) >> 1 : -((1 - h) >> 1));
+}
+
+// All three axes of position j at once. Equal to predict_value() axis by axis.
+inline void predict3(const Predictor chosen[3], const int32_t* cur, const int32_t* ref, const CodingGraph& g, uint32_t j,
+                     bool lf, int64_t out[3]) {
+  const Needs needs(chosen);
+  const uint32_t* nb = g.neighbours.data() + g.offsets[j];
+  const uint32_t n = g.offsets[j + 1] - g.offsets[j];
+  NeighbourSums s;
+  if (needs.values) {
+    if (needs.reference) {
+      sum_neighbours<true, true, false>(nb, n, cur, ref, nullptr, s);
+    } else {
+      sum_neighbours<true, false, false>(nb, n, cur, ref, nullptr, s);
+    }
+  }
+  for (int a = 0; a < 3; ++a) out[a] = predict_axis(chosen[a], a, s, n, cur, ref, g.parallelogram[j], j, lf);
 }
 
 // Residual contexts (see the header).
@@ -275,94 +296,127 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
       if (is_temporal(chosen[axis]) && !ref) return false;
       (*f.predictors)[static_cast<size_t>(axis)] = static_cast<uint8_t>(id);
     }
-    for (uint32_t j = 0; j < n; ++j) {
-      const auto nb = g.causal(j);
-      // The vertex's all-zero flag: context from the neighbours' total
-      // residual magnitude and the vertex's own in the previous frame. The
-      // per-axis contexts are only needed (and only computed) when it is not
-      // all zero, which at useful rates is the rare case.
-      const uint32_t count = static_cast<uint32_t>(nb.size());
-      uint32_t total = 0;
-      if (count) {
-        for (uint32_t p : nb) total += mag3[p];
-      } else if (j > 0) {
-        total = mag3[j - 1];
-      }
-      const uint32_t own_before = have_prev ? prev_mag3[j] : 0;
-      int64_t pred[3], r[3] = {0, 0, 0};
-      predict3(chosen, cur, ref, g, j, lf, pred);
-      if constexpr (!Coder::kDecoding) {
-        // spatial_quantize() put every value on the grid around its prediction.
-        for (int axis = 0; axis < 3; ++axis) r[axis] = (value_at(cur, j, axis) - pred[axis]) / kFractionOne;
-      }
-      int any = r[0] != 0 || r[1] != 0 || r[2] != 0;
-      if (!coder.bit(ctx->vertex_zero[static_cast<size_t>(bucket(twice_mean_of(total, std::max(count, 1u))))]
-                                     [std::min<uint32_t>(own_before, 2)],
-                     any)) {
-        return false;
-      }
-      int bucket_of[3] = {0, 0, 0}, temporal_of[3] = {0, 0, 0}, sign_of[3] = {0, 0, 0};
-      if (any) {
-        uint32_t sum[3] = {0, 0, 0};
-        int64_t signed_sum[3] = {0, 0, 0};
-        auto add = [&](uint32_t p) {
-          const int32_t* q = res.data() + 3 * size_t{p};
-          for (int axis = 0; axis < 3; ++axis) sum[axis] += magnitude(q[axis]), signed_sum[axis] += q[axis];
-        };
-        if (count) {
-          for (uint32_t p : nb) add(p);
-        } else if (j > 0) {
-          add(j - 1);
+    // The positions of the frame: a loop per combination of neighbour sums
+    // and, for the common combinations of predictors, per predictors, so
+    // that the inner loop tests neither (P < 0: the frame's own, at run time).
+    auto code_frame = [&]<bool kValues, bool kReference, int P0, int P1, int P2>() -> bool {
+      for (uint32_t j = 0; j < n; ++j) {
+        const uint32_t* nb_begin = g.neighbours.data() + g.offsets[j];
+        const uint32_t count = g.offsets[j + 1] - g.offsets[j];
+        const std::span<const uint32_t> nb(nb_begin, count);
+        // The vertex's all-zero flag: context from the neighbours' total
+        // residual magnitude and the vertex's own in the previous frame. The
+        // per-axis contexts are only needed (and only computed) when it is not
+        // all zero, which at useful rates is the rare case.
+        NeighbourSums sums;
+        sum_neighbours<kValues, kReference, true>(nb_begin, count, cur, ref, mag3.data(), sums);
+        const uint32_t total = count == 0 && j > 0 ? mag3[j - 1] : sums.total;
+        const uint32_t own_before = have_prev ? prev_mag3[j] : 0;
+        int64_t pred[3], r[3] = {0, 0, 0};
+        {
+          const auto& t = g.parallelogram[j];
+          pred[0] = predict_axis(P0 < 0 ? chosen[0] : static_cast<Predictor>(P0), 0, sums, count, cur, ref, t, j, lf);
+          pred[1] = predict_axis(P1 < 0 ? chosen[1] : static_cast<Predictor>(P1), 1, sums, count, cur, ref, t, j, lf);
+          pred[2] = predict_axis(P2 < 0 ? chosen[2] : static_cast<Predictor>(P2), 2, sums, count, cur, ref, t, j, lf);
         }
-        for (int axis = 0; axis < 3; ++axis) {
-          bucket_of[axis] = bucket(twice_mean_of(sum[axis], std::max(count, 1u)));
-          const uint32_t t = have_prev ? magnitude(prev_res[3 * size_t{j} + static_cast<size_t>(axis)]) : 0;
-          temporal_of[axis] = static_cast<int>(std::min<uint32_t>(t, 2));
-          sign_of[axis] = signed_sum[axis] == 0 ? 0 : (signed_sum[axis] > 0 ? 1 : 2);
+        if constexpr (!Coder::kDecoding) {
+          // spatial_quantize() put every value on the grid around its prediction.
+          for (int axis = 0; axis < 3; ++axis) r[axis] = (value_at(cur, j, axis) - pred[axis]) / kFractionOne;
         }
-      }
-      if (any) {
-        bool earlier_nonzero = false;
-        for (int axis = 0; axis < 3; ++axis) {
-          int nonzero = r[axis] != 0;
-          // The last axis of a vertex with a nonzero residual and two zero
-          // ones is known to be nonzero.
-          if (axis < 2 || earlier_nonzero) {
-            if (!coder.bit(ctx->zero[static_cast<size_t>(axis)][static_cast<size_t>(bucket_of[axis])]
-                                    [static_cast<size_t>(temporal_of[axis])][earlier_nonzero],
-                           nonzero)) {
+        int any = r[0] != 0 || r[1] != 0 || r[2] != 0;
+        if (!coder.bit(ctx->vertex_zero[static_cast<size_t>(bucket(twice_mean_of(total, std::max(count, 1u))))]
+                                       [std::min<uint32_t>(own_before, 2)],
+                       any)) {
+          return false;
+        }
+        int bucket_of[3] = {0, 0, 0}, temporal_of[3] = {0, 0, 0}, sign_of[3] = {0, 0, 0};
+        if (any) {
+          uint32_t sum[3] = {0, 0, 0};
+          int64_t signed_sum[3] = {0, 0, 0};
+          auto add = [&](uint32_t p) {
+            const int32_t* q = res.data() + 3 * size_t{p};
+            for (int axis = 0; axis < 3; ++axis) sum[axis] += magnitude(q[axis]), signed_sum[axis] += q[axis];
+          };
+          if (count) {
+            for (uint32_t p : nb) add(p);
+          } else if (j > 0) {
+            add(j - 1);
+          }
+          for (int axis = 0; axis < 3; ++axis) {
+            bucket_of[axis] = bucket(twice_mean_of(sum[axis], std::max(count, 1u)));
+            const uint32_t t = have_prev ? magnitude(prev_res[3 * size_t{j} + static_cast<size_t>(axis)]) : 0;
+            temporal_of[axis] = static_cast<int>(std::min<uint32_t>(t, 2));
+            sign_of[axis] = signed_sum[axis] == 0 ? 0 : (signed_sum[axis] > 0 ? 1 : 2);
+          }
+        }
+        if (any) {
+          bool earlier_nonzero = false;
+          for (int axis = 0; axis < 3; ++axis) {
+            int nonzero = r[axis] != 0;
+            // The last axis of a vertex with a nonzero residual and two zero
+            // ones is known to be nonzero.
+            if (axis < 2 || earlier_nonzero) {
+              if (!coder.bit(ctx->zero[static_cast<size_t>(axis)][static_cast<size_t>(bucket_of[axis])]
+                                      [static_cast<size_t>(temporal_of[axis])][earlier_nonzero],
+                             nonzero)) {
+                return false;
+              }
+            } else {
+              nonzero = 1;
+            }
+            if (!nonzero) continue;
+            earlier_nonzero = true;
+            int negative = r[axis] < 0;
+            if (!coder.bit(ctx->sign[static_cast<size_t>(axis)][static_cast<size_t>(sign_of[axis])], negative)) {
               return false;
             }
-          } else {
-            nonzero = 1;
+            uint32_t m1 = 0;
+            // The exact magnitude (|r| <= 2^27: values and predictions stay
+            // within +-kMaxSpatialValue), not magnitude(), which caps at 2^20
+            // for the contexts.
+            if constexpr (!Coder::kDecoding) m1 = static_cast<uint32_t>(std::llabs(r[axis])) - 1;
+            if (!coder.mag(ctx->mag[static_cast<size_t>(axis)][static_cast<size_t>(std::min(bucket_of[axis], 3))], m1)) {
+              return false;
+            }
+            if constexpr (Coder::kDecoding) r[axis] = negative ? -(int64_t{m1} + 1) : int64_t{m1} + 1;
           }
-          if (!nonzero) continue;
-          earlier_nonzero = true;
-          int negative = r[axis] < 0;
-          if (!coder.bit(ctx->sign[static_cast<size_t>(axis)][static_cast<size_t>(sign_of[axis])], negative)) {
-            return false;
+        }
+        mag3[j] = std::min<uint32_t>(magnitude(r[0]) + magnitude(r[1]) + magnitude(r[2]), 1u << 16);
+        for (int axis = 0; axis < 3; ++axis) {
+          res[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(r[axis]);
+          if constexpr (Coder::kDecoding) {
+            const int64_t v = pred[axis] + r[axis] * kFractionOne;
+            if (v > kMaxSpatialValue || v < -kMaxSpatialValue) return false;
+            cur[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(v);
           }
-          uint32_t m1 = 0;
-          // The exact magnitude (|r| <= 2^27: values and predictions stay
-          // within +-kMaxSpatialValue), not magnitude(), which caps at 2^20
-          // for the contexts.
-          if constexpr (!Coder::kDecoding) m1 = static_cast<uint32_t>(std::llabs(r[axis])) - 1;
-          if (!coder.mag(ctx->mag[static_cast<size_t>(axis)][static_cast<size_t>(std::min(bucket_of[axis], 3))], m1)) {
-            return false;
-          }
-          if constexpr (Coder::kDecoding) r[axis] = negative ? -(int64_t{m1} + 1) : int64_t{m1} + 1;
         }
       }
-      mag3[j] = std::min<uint32_t>(magnitude(r[0]) + magnitude(r[1]) + magnitude(r[2]), 1u << 16);
-      for (int axis = 0; axis < 3; ++axis) {
-        res[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(r[axis]);
-        if constexpr (Coder::kDecoding) {
-          const int64_t v = pred[axis] + r[axis] * kFractionOne;
-          if (v > kMaxSpatialValue || v < -kMaxSpatialValue) return false;
-          cur[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(v);
-        }
-      }
+      return true;
+    };
+    const Needs needs(chosen);
+    auto same = [&](int a, int b, int c) {
+      return chosen[0] == static_cast<Predictor>(a) && chosen[1] == static_cast<Predictor>(b) &&
+             chosen[2] == static_cast<Predictor>(c);
+    };
+    bool ok;
+    if (same(4, 4, 4)) {
+      ok = code_frame.template operator()<true, false, 4, 4, 4>();
+    } else if (same(0, 0, 0)) {
+      ok = code_frame.template operator()<false, false, 0, 0, 0>();
+    } else if (same(2, 2, 2)) {
+      ok = code_frame.template operator()<true, false, 2, 2, 2>();
+    } else if (same(5, 5, 5)) {
+      ok = code_frame.template operator()<true, true, 5, 5, 5>();
+    } else if (same(6, 6, 6)) {
+      ok = code_frame.template operator()<true, true, 6, 6, 6>();
+    } else if (!needs.values) {
+      ok = code_frame.template operator()<false, false, -1, -1, -1>();
+    } else if (needs.reference) {
+      ok = code_frame.template operator()<true, true, -1, -1, -1>();
+    } else {
+      ok = code_frame.template operator()<true, false, -1, -1, -1>();
     }
+    if (!ok) return false;
     if constexpr (Coder::kDecoding) scatter(cur, g, f.values);
     std::swap(buf.cur, buf.prev);
     std::swap(res, prev_res);
