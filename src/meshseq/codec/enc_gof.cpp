@@ -209,7 +209,11 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
       return true;
     });
   }
-  run_all(tasks);
+  std::vector<double> costs;
+  for (size_t k = 0; k < streams.size(); ++k) {
+    costs.push_back(stream_work_estimate(static_cast<uint32_t>(k), streams[k].size()));
+  }
+  run_all(tasks, costs);
 }
 
 void GofEncoder::reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry,

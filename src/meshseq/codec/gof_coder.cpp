@@ -200,6 +200,13 @@ std::vector<SpatialFrame> hf_spatial_frames(GofPayload& g, const GofLayout& layo
   return frames;
 }
 
+double stream_work_estimate(uint32_t stream, size_t frames) {
+  // Per frame, measured on samba's decoding: coarser levels have more
+  // nonzero coefficients, LF frames the most per frame but few frames.
+  const double per_frame = stream == 0 ? 2.3 : 0.8 * std::pow(1.45, static_cast<double>(stream - 1));
+  return per_frame * static_cast<double>(frames);
+}
+
 CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& connectivity,
                              std::span<const uint32_t> traversal) {
   const bool in_traversal = header.traversal_order && traversal.size() == header.vertex_count;
@@ -266,7 +273,11 @@ std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout
       return true;
     });
   }
-  run_all(tasks);
+  std::vector<double> costs(streams);
+  for (uint32_t k = 0; k < streams; ++k) {
+    costs[k] = stream_work_estimate(k, k == 0 ? layout.lf.size() : layout.hf[k - 1].size());
+  }
+  run_all(tasks, costs);
   gof.lf_bytes = coded[0].size();
   gof.hf_bytes.clear();
   for (uint32_t k = 0; k < streams; ++k) {
@@ -387,7 +398,16 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
       return ok[k] != 0;
     });
   }
-  if (!run_all(tasks)) {
+  // Decoding time grows with the stream's bytes and its vertex-frames
+  // (measured on samba: about 5 vertex-frames per byte); costliest first.
+  std::vector<double> costs(streams);
+  for (uint32_t k = 0; k < streams; ++k) {
+    const size_t stream_frame_count =
+        spatial ? stream_frames[k].size() : (k == 0 ? layout.lf.size() : layout.hf[k - 1].size());
+    costs[k] = 5.0 * static_cast<double>(k == 0 ? lf_stream.size() : hf_streams[k - 1].size()) +
+               static_cast<double>(stream_frame_count) * header.vertex_count;
+  }
+  if (!run_all(tasks, costs)) {
     if (!ok[0]) return Corrupt("GOF LF stream corrupt");
     for (uint32_t k = 1; k < streams; ++k) {
       if (!ok[k]) return Corrupt("GOF HF level {} stream corrupt", k);

@@ -114,6 +114,10 @@ std::vector<int32_t> lf_reference(std::span<const float> first_frame, const std:
 // (paper profile) or breadth-first over the connectivity (default profile).
 // The default profile adds the causal neighbours its spatial coder predicts
 // from. `traversal`: Decoded::traversal_order of the decoded connectivity.
+// A relative estimate of the work of coding stream k (0 = LF, j = HF level
+// j) of `frames` frames, for ordering parallel tasks (core/parallel.h).
+double stream_work_estimate(uint32_t stream, size_t frames);
+
 CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& connectivity,
                              std::span<const uint32_t> traversal);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <numeric>
 
 #if !defined(__EMSCRIPTEN__)
 #include <thread>
@@ -9,8 +10,13 @@
 
 namespace meshseq {
 
-bool run_all(std::vector<std::function<bool()>>& tasks) {
+bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs) {
   std::atomic<bool> ok{true};
+  std::vector<size_t> order(tasks.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  if (costs.size() == tasks.size()) {
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return costs[a] > costs[b]; });
+  }
 #if !defined(__EMSCRIPTEN__)
   const size_t threads = std::min<size_t>(tasks.size(), std::max(1u, std::thread::hardware_concurrency()));
   if (threads > 1) {
@@ -18,7 +24,7 @@ bool run_all(std::vector<std::function<bool()>>& tasks) {
     std::atomic<size_t> next{0};
     auto work = [&] {
       for (size_t i = next++; i < tasks.size(); i = next++) {
-        if (!tasks[i]()) ok = false;
+        if (!tasks[order[i]]()) ok = false;
       }
     };
     std::vector<std::thread> pool;

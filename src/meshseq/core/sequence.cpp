@@ -2,6 +2,13 @@
 
 #include <algorithm>
 #include <cstring>
+#include <optional>
+
+#if !defined(__EMSCRIPTEN__)
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#endif
 
 namespace meshseq {
 
@@ -89,6 +96,66 @@ StatusOr<Sequence> read_all(FrameSource& source) {
 }
 
 Status copy_frames(FrameSource& source, FrameSink& sink) {
+#if !defined(__EMSCRIPTEN__)
+  // With a second core, frames are read (decoded) on one thread and written
+  // on this one, through a ring of at most 64 frames or 32 MB, so memory
+  // stays independent of the sequence's length.
+  const uint32_t count = source.info().frame_count;
+  const size_t stride = source.info().floats_per_frame();
+  if (count > 1 && stride > 0 && std::thread::hardware_concurrency() > 1) {
+    const size_t slots = std::clamp<size_t>((size_t{32} << 20) / (stride * sizeof(float)), 2, 64);
+    std::vector<std::vector<float>> ring(slots, std::vector<float>(stride));
+    std::mutex mutex;
+    std::condition_variable changed;
+    uint32_t produced = 0, consumed = 0;
+    bool stop = false;
+    Status read_status;
+    auto produce = [&] {
+      for (uint32_t k = 0; k < count; ++k) {
+        {
+          std::unique_lock lock(mutex);
+          changed.wait(lock, [&] { return stop || produced - consumed < slots; });
+          if (stop) return;
+        }
+        Status s = source.read_frame(k, ring[k % slots]);
+        std::lock_guard lock(mutex);
+        if (!s.ok()) {
+          read_status = std::move(s);
+          stop = true;
+        } else {
+          ++produced;
+        }
+        changed.notify_all();
+        if (stop) return;
+      }
+    };
+    std::optional<std::thread> producer;
+    try {
+      producer.emplace(produce);
+    } catch (...) {
+      // No thread to be had: copy in turn below.
+    }
+    if (producer) {
+      Status write_status;
+      for (uint32_t k = 0; k < count && write_status.ok(); ++k) {
+        {
+          std::unique_lock lock(mutex);
+          changed.wait(lock, [&] { return stop || produced > k; });
+          if (produced <= k) break;  // the reader failed
+        }
+        write_status = sink.write_frame(ring[k % slots]);
+        std::lock_guard lock(mutex);
+        ++consumed;
+        if (!write_status.ok()) stop = true;
+        changed.notify_all();
+      }
+      producer->join();
+      if (!read_status.ok()) return read_status;
+      if (!write_status.ok()) return write_status;
+      return sink.finish();
+    }
+  }
+#endif
   std::vector<float> frame(source.info().floats_per_frame());
   for (uint32_t k = 0; k < source.info().frame_count; ++k) {
     MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, frame));
