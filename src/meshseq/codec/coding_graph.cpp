@@ -121,30 +121,40 @@ void add_neighbourhoods(const Connectivity& c, const std::vector<uint32_t>& off,
     std::sort(g.neighbours.data() + g.offsets[j], out);
   }
   // Parallelograms: for each triangle (v, a, b) with a and b coded before v,
-  // the vertex c across edge (a, b) in another triangle, coded before v. The
-  // first found in triangle order is kept (deterministic).
-  std::vector<std::pair<uint64_t, uint32_t>> edges;  // (edge key, opposite vertex)
-  edges.reserve(c.triangles.size() * 3);
-  auto key = [](uint32_t a, uint32_t b) { return a < b ? (uint64_t{a} << 32 | b) : (uint64_t{b} << 32 | a); };
+  // the vertex w across edge (a, b) in another triangle, coded before v: the
+  // first triangle in triangle order that has one, and of its edge's other
+  // triangles the lowest such w (deterministic). The triangles of each
+  // vertex in CSR form find an edge's triangles without sorting.
+  std::vector<uint32_t> face_offsets(size_t{n} + 1, 0), faces(c.triangles.size() * 3);
   for (const Triangle& t : c.triangles) {
-    for (int k = 0; k < 3; ++k) edges.push_back({key(t[k], t[(k + 1) % 3]), t[(k + 2) % 3]});
+    for (uint32_t v : t) ++face_offsets[v + 1];
   }
-  std::sort(edges.begin(), edges.end());
+  for (uint32_t v = 0; v < n; ++v) face_offsets[v + 1] += face_offsets[v];
+  {
+    std::vector<uint32_t> fill(face_offsets.begin(), face_offsets.end() - 1);
+    for (uint32_t f = 0; f < c.triangles.size(); ++f) {
+      for (uint32_t v : c.triangles[f]) faces[fill[v]++] = f;
+    }
+  }
   g.parallelogram.assign(n, {-1, -1, -1});
   for (const Triangle& t : c.triangles) {
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = t[k], a = t[(k + 1) % 3], b = t[(k + 2) % 3];
       const uint32_t jv = g.position[v], ja = g.position[a], jb = g.position[b];
       if (g.parallelogram[jv][0] >= 0 || ja >= jv || jb >= jv || a == b) continue;
-      const uint64_t e = key(a, b);
-      for (auto it = std::lower_bound(edges.begin(), edges.end(), std::pair<uint64_t, uint32_t>{e, 0});
-           it != edges.end() && it->first == e; ++it) {
-        const uint32_t w = it->second;
-        if (w != v && w != a && w != b && g.position[w] < jv) {
-          g.parallelogram[jv] = {static_cast<int32_t>(ja), static_cast<int32_t>(jb),
-                                 static_cast<int32_t>(g.position[w])};
-          break;
+      uint32_t best = UINT32_MAX;
+      for (uint32_t i = face_offsets[a]; i < face_offsets[a + 1]; ++i) {
+        const Triangle& u = c.triangles[faces[i]];
+        // Each occurrence of edge (a, b) in u gives the vertex opposite it.
+        for (int e = 0; e < 3; ++e) {
+          const uint32_t p = u[e], q = u[(e + 1) % 3];
+          if (!((p == a && q == b) || (p == b && q == a))) continue;
+          const uint32_t w = u[(e + 2) % 3];
+          if (w != v && w != a && w != b && g.position[w] < jv) best = std::min(best, w);
         }
+      }
+      if (best != UINT32_MAX) {
+        g.parallelogram[jv] = {static_cast<int32_t>(ja), static_cast<int32_t>(jb), static_cast<int32_t>(g.position[best])};
       }
     }
   }
