@@ -52,11 +52,9 @@ struct BitModel {
     static constexpr auto kShiftForSeen = detail::make_shift_table();
     const int shift = seen < 128 ? kShiftForSeen[seen] : kMaxAdaptShift;
     seen += seen < 128;
-    if (bit) {
-      p0 -= p0 >> shift;
-    } else {
-      p0 += (kProbOne - p0) >> shift;
-    }
+    // Both moves computed, one kept: no branch on the (unpredictable) bit.
+    const uint32_t down = p0 >> shift, up = (kProbOne - p0) >> shift;
+    p0 = bit ? p0 - down : p0 + up;
   }
   // Estimated cost in 1/256 bits of coding `bit` now (for encoder decisions).
   uint32_t cost(int bit) const;
@@ -131,15 +129,10 @@ class RangeDecoder {
 
   int decode(BitModel& m) {
     const uint32_t bound = static_cast<uint32_t>((uint64_t{range_} * m.p0) >> kProbBits);
-    int bit;
-    if (code_ < bound) {
-      range_ = bound;
-      bit = 0;
-    } else {
-      code_ -= bound;
-      range_ -= bound;
-      bit = 1;
-    }
+    // Branch-free: the decoded bit is what branch prediction cannot guess.
+    const int bit = code_ >= bound;
+    code_ -= bound & (0u - static_cast<uint32_t>(bit));
+    range_ = bit ? range_ - bound : bound;
     m.update(bit);
     while (range_ < kTopValue) {
       range_ <<= 8;
