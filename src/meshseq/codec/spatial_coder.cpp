@@ -36,7 +36,7 @@ constexpr std::array<double, 1025> make_inverses() {
   return r;
 }
 constexpr auto kInverse = make_inverses();
-inline int64_t mean_of(int64_t sum, uint32_t n) {
+[[gnu::always_inline]] inline int64_t mean_of(int64_t sum, uint32_t n) {
   if (n == 1) return sum;
   if (n >= kInverse.size()) return round_div(sum, n);
   const double q = static_cast<double>(sum) * kInverse[n];

@@ -33,7 +33,7 @@ class UIntModel {
   }
 
   // Returns false when the decoded value does not fit 32 bits (corrupt).
-  bool decode(RangeDecoder& dec, uint32_t* out) {
+  [[gnu::always_inline]] bool decode(RangeDecoder& dec, uint32_t* out) {
     int k = 0;
     while (k < kMaxBucket && dec.decode(prefix_[k])) ++k;
     const uint64_t w = (uint64_t{1} << k) + decode_mantissa(dec, k);
@@ -58,7 +58,7 @@ class UIntModel {
       raw -= n;
     }
   }
-  uint64_t decode_mantissa(RangeDecoder& dec, int k) {
+  [[gnu::always_inline]] uint64_t decode_mantissa(RangeDecoder& dec, int k) {
     int adaptive = k < kAdaptiveMantissaBits ? k : kAdaptiveMantissaBits;
     int node = 1;
     uint64_t m = 0;

@@ -48,7 +48,7 @@ struct BitModel {
   uint32_t seen = 0;
 
   // shift = ceil(log2(seen + 2)) clamped to [2, kMaxAdaptShift].
-  void update(int bit) {
+  [[gnu::always_inline]] void update(int bit) {
     static constexpr auto kShiftForSeen = detail::make_shift_table();
     const int shift = seen < 128 ? kShiftForSeen[seen] : kMaxAdaptShift;
     seen += seen < 128;
@@ -127,7 +127,7 @@ class RangeDecoder {
     for (int i = 0; i < 5; ++i) code_ = (code_ << 8) | next_byte();
   }
 
-  int decode(BitModel& m) {
+  [[gnu::always_inline]] int decode(BitModel& m) {
     const uint32_t bound = static_cast<uint32_t>((uint64_t{range_} * m.p0) >> kProbBits);
     // Branch-free: the decoded bit is what branch prediction cannot guess.
     const int bit = code_ >= bound;
