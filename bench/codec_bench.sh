@@ -1,19 +1,23 @@
 #!/usr/bin/env bash
 # Throughput and peak memory of meshseq encode and decode (issue 3's
-# figures): for each sequence and profile, encode to a KG-error target,
-# decode to PC2, time both with GNU time, and print a Markdown table.
-#   bench/codec_bench.sh [--kg E] [--runs N] [SEQ...]   (default: chicken samba)
+# figures): for each sequence and profile, encode to a KG-error target (rate
+# control: a calibration pass and retries), encode in one pass at a fixed
+# --quality, decode the first file to PC2, time each with GNU time (the whole
+# process: reading the input, writing the output), and print a Markdown table.
+#   bench/codec_bench.sh [--kg E] [--quality Q] [--runs N] [SEQ...]   (default: chicken samba)
 # SEQ names a folder of ../shared/data (NAME/NAME.pc2 + NAME.obj). The best
 # of N runs (default 3) is kept; memory is the peak resident set size.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kg=0.2
+quality=9
 runs=3
 seqs=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --kg) kg=$2; shift 2 ;;
     --runs) runs=$2; shift 2 ;;
+    --quality) quality=$2; shift 2 ;;
     *) seqs+=("$1"); shift ;;
   esac
 done
@@ -35,17 +39,18 @@ best_of() {
   echo "$best $rss"
 }
 
-echo "| sequence | profile | bpvf | KG % | encode s | encode Mvf/s | encode MiB | decode s | decode Mvf/s | decode MiB |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+echo "| sequence | profile | bpvf | KG % | encode --kg s | encode --kg Mvf/s | encode --quality $quality Mvf/s | encode MiB | decode s | decode Mvf/s | decode MiB |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for s in "${seqs[@]}"; do
   pc2=$data/$s/$s.pc2
   obj=$data/$s/$s.obj
   vf=$("$bin" info -i "$pc2" --mesh "$obj" --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["vertices"]*j["frames"])')
   for p in default paper; do
     read -r es em < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/x.msq" -y --kg "$kg" --profile "$p" -r "$work/r.json")
+    read -r qs _ < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/q.msq" -y --quality "$quality" --profile "$p")
     read -r ds dm < <(best_of "$runs" "$bin" decode -i "$work/x.msq" -o "$work/x.pc2" -y)
     read -r bpvf kgv < <(python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print("%.3f %.3f" % (j["bpvf"], j["kg_error_percent"]))' "$work/r.json")
-    awk -v s="$s" -v p="$p" -v b="$bpvf" -v k="$kgv" -v es="$es" -v em="$em" -v ds="$ds" -v dm="$dm" -v vf="$vf" \
-      'BEGIN { printf "| %s | %s | %s | %s | %.2f | %.1f | %.0f | %.2f | %.1f | %.0f |\n", s, p, b, k, es, vf/es/1e6, em/1024, ds, vf/ds/1e6, dm/1024 }'
+    awk -v s="$s" -v p="$p" -v b="$bpvf" -v k="$kgv" -v es="$es" -v qs="$qs" -v em="$em" -v ds="$ds" -v dm="$dm" -v vf="$vf" \
+      'BEGIN { printf "| %s | %s | %s | %s | %.2f | %.1f | %.1f | %.0f | %.2f | %.1f | %.0f |\n", s, p, b, k, es, vf/es/1e6, vf/qs/1e6, em/1024, ds, vf/ds/1e6, dm/1024 }'
   done
 done
