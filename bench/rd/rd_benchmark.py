@@ -509,6 +509,41 @@ def git_head():
     return r.stdout.strip() or "unknown"
 
 
+def beyond_paper(summary):
+    """Issue 8's targets: the default profile against --profile paper (GOF 32, N=4) at KG 0.1,
+    0.2, 0.5 % and against Draco per frame at KG 0.15 %, per sequence and on average."""
+    paper, default, draco = "meshseq-paper-gof32-n4", "meshseq-default", "draco"
+    L = ["| sequence | default bpvf @ 0.1 / 0.2 / 0.5 % | paper bpvf @ 0.1 / 0.2 / 0.5 % | paper / default "
+         "| default @ 0.15 % | Draco @ 0.15 % | Draco / default |",
+         "| --- | --- | --- | ---: | ---: | ---: | ---: |"]
+    paper_ratios, draco_ratios = [], []
+    for name, s in summary.items():
+        c = s["coders"]
+        if default not in c:
+            continue
+        d = [c[default]["at"][t] for t in KG_TARGETS]
+        d15 = bpvf_at(c[default]["curve"], 0.15)
+        p_at = [c[paper]["at"][t] for t in KG_TARGETS] if paper in c else [None] * len(KG_TARGETS)
+        pairs = [(x, y) for x, y in zip(p_at, d) if x is not None and y is not None]
+        ratio = statistics.mean(x / y for x, y in pairs) if pairs else None
+        if ratio is not None:
+            paper_ratios.append(ratio)
+        dr15 = bpvf_at(c[draco]["curve"], 0.15) if draco in c else None
+        dratio = dr15 / d15 if dr15 is not None and d15 else None
+        if dratio is not None:
+            draco_ratios.append(dratio)
+        L.append("| {} | {} | {} | {} | {} | {} | {} |".format(
+            name, " / ".join(fmt(x) for x in d), " / ".join(fmt(x) for x in p_at),
+            fmt(ratio) + "x" if ratio else "n/a", fmt(d15), fmt(dr15), fmt(dratio) + "x" if dratio else "n/a"))
+    L.append("")
+    if paper_ratios:
+        L.append("Average over the sequences: the paper's coder needs {:.2f}x the bits of the default profile "
+                 "(mean over the three KG errors of each sequence; target 2.5x); Draco per frame needs {}x "
+                 "at KG 0.15 % (target 3x).".format(statistics.mean(paper_ratios),
+                                                     fmt(statistics.mean(draco_ratios)) if draco_ratios else "n/a"))
+    return L
+
+
 def markdown(summary, pngs, md_path, csv_path, meta):
     md_dir = os.path.dirname(os.path.abspath(md_path))
     rel = lambda p: os.path.relpath(os.path.abspath(p), md_dir)
@@ -544,6 +579,7 @@ def markdown(summary, pngs, md_path, csv_path, meta):
             L.append("| " + " | ".join(cells) + " |")
         L.append("")
     L += ["### The paper's claims on chicken (figures 4-6)", ""] + claims(summary) + [""]
+    L += ["### The default profile against the paper's coder and Draco (issue 8)", ""] + beyond_paper(summary) + [""]
     conn = sorted({c["note"] for s in summary.values() for k, c in s["coders"].items() if k in ("tg", "pca")})
     if conn:
         L += ["Connectivity coder of the TG and PCA baselines: " + ", ".join(c.split(": ")[-1] for c in conn) +
