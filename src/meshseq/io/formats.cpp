@@ -75,6 +75,34 @@ Status write_floats(AtomicOutput& out, std::span<const float> values, std::endia
   return out.write(*scratch);
 }
 
+Status PointCacheSource::read_frame(uint32_t index, std::span<float> xyz) {
+  const uint64_t offset = first_frame_offset_ + uint64_t{index} * xyz.size_bytes();
+  return read_floats_at(file_, offset, xyz, order_).context(frame_location(index));
+}
+
+std::string PointCacheSource::frame_location(uint32_t index) const {
+  return fmt::format("{}: frame {}", file_.path(), index);
+}
+
+Status PointCacheSink::write_frame(std::span<const float> xyz) {
+  if (written_ >= info_.frame_count) {
+    return InvalidArgument("{}: more than the {} frames announced", out_.path(), info_.frame_count);
+  }
+  if (xyz.size() != info_.floats_per_frame()) {
+    return InvalidArgument("{}: frame of {} floats, need {}", out_.path(), xyz.size(), info_.floats_per_frame());
+  }
+  ++written_;
+  return write_floats(out_, xyz, order_, &scratch_);
+}
+
+Status PointCacheSink::finish() {
+  if (written_ != info_.frame_count) {
+    return InvalidArgument("{}: {} frames written, the header promises {}", out_.path(), written_,
+                           info_.frame_count);
+  }
+  return out_.commit();
+}
+
 namespace {
 
 // The checks shared by every format (formats.h, open_source()): done here

@@ -54,6 +54,49 @@ Status read_floats_at(const InputFile& file, uint64_t offset, std::span<float> o
 Status write_floats(AtomicOutput& out, std::span<const float> values, std::endian order,
                     std::vector<uint8_t>* scratch);
 
+// A point cache (PC2, MDD): frames of float32 x y z stored back to back in
+// one byte order from `first_frame_offset`; read_frame() preads one frame.
+class PointCacheSource final : public FormatSource {
+ public:
+  PointCacheSource(InputFile file, SequenceInfo info, uint64_t first_frame_offset, std::endian order,
+                   std::optional<Connectivity> connectivity)
+      : file_(std::move(file)),
+        info_(info),
+        first_frame_offset_(first_frame_offset),
+        order_(order),
+        connectivity_(std::move(connectivity)) {}
+
+  const SequenceInfo& info() const override { return info_; }
+  const Connectivity* connectivity() const override { return connectivity_ ? &*connectivity_ : nullptr; }
+  Status read_frame(uint32_t index, std::span<float> xyz) override;
+  std::string frame_location(uint32_t index) const override;
+  uint64_t input_bytes() const override { return file_.size(); }
+
+ private:
+  InputFile file_;
+  SequenceInfo info_;
+  uint64_t first_frame_offset_;
+  std::endian order_;
+  std::optional<Connectivity> connectivity_;
+};
+
+// The frames of a point cache after its header (which the opener wrote):
+// exactly info.frame_count frames of info.floats_per_frame() floats.
+class PointCacheSink final : public FrameSink {
+ public:
+  PointCacheSink(AtomicOutput out, const SequenceInfo& info, std::endian order)
+      : out_(std::move(out)), info_(info), order_(order) {}
+  Status write_frame(std::span<const float> xyz) override;
+  Status finish() override;
+
+ private:
+  AtomicOutput out_;
+  SequenceInfo info_;
+  std::endian order_;
+  uint32_t written_ = 0;
+  std::vector<uint8_t> scratch_;
+};
+
 // Readers.
 StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
                                                         const SourceOptions& options);

@@ -17,70 +17,6 @@
 
 namespace meshseq::io::internal {
 
-namespace {
-
-class MddSource final : public FormatSource {
- public:
-  MddSource(InputFile file, SequenceInfo info, uint64_t first_frame_offset,
-            std::optional<Connectivity> connectivity)
-      : file_(std::move(file)),
-        info_(info),
-        first_frame_offset_(first_frame_offset),
-        connectivity_(std::move(connectivity)) {}
-
-  const SequenceInfo& info() const override { return info_; }
-  const Connectivity* connectivity() const override {
-    return connectivity_ ? &*connectivity_ : nullptr;
-  }
-  Status read_frame(uint32_t index, std::span<float> xyz) override {
-    const uint64_t offset = first_frame_offset_ + uint64_t{index} * xyz.size_bytes();
-    return read_floats_at(file_, offset, xyz, std::endian::big).context(frame_location(index));
-  }
-  std::string frame_location(uint32_t index) const override {
-    return fmt::format("{}: frame {}", file_.path(), index);
-  }
-  uint64_t input_bytes() const override { return file_.size(); }
-
- private:
-  InputFile file_;
-  SequenceInfo info_;
-  uint64_t first_frame_offset_;
-  std::optional<Connectivity> connectivity_;
-};
-
-class MddSink final : public FrameSink {
- public:
-  MddSink(AtomicOutput out, const SequenceInfo& info) : out_(std::move(out)), info_(info) {}
-
-  Status write_frame(std::span<const float> xyz) override {
-    if (written_ >= info_.frame_count) {
-      return InvalidArgument("{}: more than the {} frames announced", out_.path(),
-                             info_.frame_count);
-    }
-    if (xyz.size() != info_.floats_per_frame()) {
-      return InvalidArgument("{}: frame of {} floats, need {}", out_.path(), xyz.size(),
-                             info_.floats_per_frame());
-    }
-    ++written_;
-    return write_floats(out_, xyz, std::endian::big, &scratch_);
-  }
-  Status finish() override {
-    if (written_ != info_.frame_count) {
-      return InvalidArgument("{}: {} frames written, the header promises {}", out_.path(), written_,
-                             info_.frame_count);
-    }
-    return out_.commit();
-  }
-
- private:
-  AtomicOutput out_;
-  SequenceInfo info_;
-  uint32_t written_ = 0;
-  std::vector<uint8_t> scratch_;
-};
-
-}  // namespace
-
 StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
                                                         const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
@@ -131,8 +67,8 @@ StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
   info.start_time = !times.empty() && std::isfinite(times[0]) ? times[0] : 0.0;
   MESHSEQ_ASSIGN_OR_RETURN(std::optional<Connectivity> connectivity,
                            load_mesh_connectivity(options, info.vertex_count, path));
-  return std::unique_ptr<FormatSource>(std::make_unique<MddSource>(
-      std::move(file), info, first_frame_offset, std::move(connectivity)));
+  return std::unique_ptr<FormatSource>(std::make_unique<PointCacheSource>(
+      std::move(file), info, first_frame_offset, std::endian::big, std::move(connectivity)));
 }
 
 StatusOr<std::unique_ptr<FrameSink>> open_mdd_sink(const std::string& path,
@@ -155,7 +91,7 @@ StatusOr<std::unique_ptr<FrameSink>> open_mdd_sink(const std::string& path,
   }
   std::vector<uint8_t> scratch;
   MESHSEQ_RETURN_IF_ERROR(write_floats(out, times, std::endian::big, &scratch));
-  return std::unique_ptr<FrameSink>(std::make_unique<MddSink>(std::move(out), info));
+  return std::unique_ptr<FrameSink>(std::make_unique<PointCacheSink>(std::move(out), info, std::endian::big));
 }
 
 }  // namespace meshseq::io::internal

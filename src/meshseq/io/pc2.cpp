@@ -21,61 +21,6 @@ namespace {
 constexpr char kMagic[12] = {'P', 'O', 'I', 'N', 'T', 'C', 'A', 'C', 'H', 'E', '2', '\0'};
 constexpr uint64_t kHeaderBytes = 32;
 
-class Pc2Source final : public FormatSource {
- public:
-  Pc2Source(InputFile file, SequenceInfo info, std::optional<Connectivity> connectivity)
-      : file_(std::move(file)), info_(info), connectivity_(std::move(connectivity)) {}
-
-  const SequenceInfo& info() const override { return info_; }
-  const Connectivity* connectivity() const override {
-    return connectivity_ ? &*connectivity_ : nullptr;
-  }
-  Status read_frame(uint32_t index, std::span<float> xyz) override {
-    const uint64_t offset = kHeaderBytes + uint64_t{index} * xyz.size_bytes();
-    return read_floats_at(file_, offset, xyz, std::endian::little).context(frame_location(index));
-  }
-  std::string frame_location(uint32_t index) const override {
-    return fmt::format("{}: frame {}", file_.path(), index);
-  }
-  uint64_t input_bytes() const override { return file_.size(); }
-
- private:
-  InputFile file_;
-  SequenceInfo info_;
-  std::optional<Connectivity> connectivity_;
-};
-
-class Pc2Sink final : public FrameSink {
- public:
-  Pc2Sink(AtomicOutput out, const SequenceInfo& info) : out_(std::move(out)), info_(info) {}
-
-  Status write_frame(std::span<const float> xyz) override {
-    if (written_ >= info_.frame_count) {
-      return InvalidArgument("{}: more than the {} frames announced", out_.path(),
-                             info_.frame_count);
-    }
-    if (xyz.size() != info_.floats_per_frame()) {
-      return InvalidArgument("{}: frame of {} floats, need {}", out_.path(), xyz.size(),
-                             info_.floats_per_frame());
-    }
-    ++written_;
-    return write_floats(out_, xyz, std::endian::little, &scratch_);
-  }
-  Status finish() override {
-    if (written_ != info_.frame_count) {
-      return InvalidArgument("{}: {} frames written, the header promises {}", out_.path(), written_,
-                             info_.frame_count);
-    }
-    return out_.commit();
-  }
-
- private:
-  AtomicOutput out_;
-  SequenceInfo info_;
-  uint32_t written_ = 0;
-  std::vector<uint8_t> scratch_;
-};
-
 }  // namespace
 
 StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
@@ -128,7 +73,8 @@ StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
   MESHSEQ_ASSIGN_OR_RETURN(std::optional<Connectivity> connectivity,
                            load_mesh_connectivity(options, info.vertex_count, path));
   return std::unique_ptr<FormatSource>(
-      std::make_unique<Pc2Source>(std::move(file), info, std::move(connectivity)));
+      std::make_unique<PointCacheSource>(std::move(file), info, kHeaderBytes, std::endian::little,
+                                         std::move(connectivity)));
 }
 
 StatusOr<std::unique_ptr<FrameSink>> open_pc2_sink(const std::string& path,
@@ -147,7 +93,7 @@ StatusOr<std::unique_ptr<FrameSink>> open_pc2_sink(const std::string& path,
   w.write_le<float>(1.0f);
   w.write_le<int32_t>(static_cast<int32_t>(info.frame_count));
   MESHSEQ_RETURN_IF_ERROR(out.write(w.bytes()));
-  return std::unique_ptr<FrameSink>(std::make_unique<Pc2Sink>(std::move(out), info));
+  return std::unique_ptr<FrameSink>(std::make_unique<PointCacheSink>(std::move(out), info, std::endian::little));
 }
 
 }  // namespace meshseq::io::internal
