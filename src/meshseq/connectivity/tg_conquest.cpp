@@ -133,6 +133,25 @@ bool ActiveLists::add(uint32_t vertex, uint32_t free, ConqueredFace* face) {
   return true;
 }
 
+ElementIndex ActiveLists::cut_at(ElementIndex a, ElementIndex x, uint32_t free_first) {
+  // The face (a, x, b) with b = a's successor: x's wedge loses the edges x-a
+  // and x-b and splits in two, x keeping free_first free edges and its copy
+  // x2 the rest; a links to x, x's old predecessor to x2, x2 to b.
+  const ElementIndex b = next_[a];
+  const ElementIndex px = prev_[x];
+  const ElementIndex x2 = new_element(vertex_[x], free_[x] - 2 - free_first);
+  free_[x] = free_first;
+  next_[a] = x;
+  prev_[x] = a;
+  next_[px] = x2;
+  prev_[x2] = px;
+  next_[x2] = b;
+  prev_[b] = x2;
+  across_[a] = vertex_[b];
+  across_[x2] = vertex_[a];
+  return x2;
+}
+
 bool ActiveLists::split(uint32_t offset, uint32_t free_first, ConqueredFace* face,
                         ElementIndex* second) {
   if (offset < 2 || offset >= size_ || !charge(std::min(offset, size_ - offset))) return false;
@@ -141,19 +160,9 @@ bool ActiveLists::split(uint32_t offset, uint32_t free_first, ConqueredFace* fac
   // x's wedge loses the two edges x-a and x-b and splits in two.
   if (free_[x] < 2 || free_first > free_[x] - 2) return false;
   if (!take_choice_edges()) return false;
-  const ElementIndex px = prev_[x];
-  const ElementIndex x2 = new_element(vertex_[x], free_[x] - 2 - free_first);
-  free_[x] = free_first;
-  // This list: a -> x -> (x's old successor) ... -> a.
-  next_[a] = x;
-  prev_[x] = a;
-  // The new list: x2 -> b -> ... -> (x's old predecessor) -> x2.
-  next_[x2] = b;
-  prev_[b] = x2;
-  next_[px] = x2;
-  prev_[x2] = px;
-  across_[a] = vertex_[b];
-  across_[x2] = vertex_[a];
+  // This list: a -> x -> (x's old successor) ... -> a; the new one:
+  // x2 -> b -> ... -> (x's old predecessor) -> x2.
+  const ElementIndex x2 = cut_at(a, x, free_first);
   stack_.push_back({x2, offset});
   size_ = size_ - offset + 1;
   *face = {a, x, b};
@@ -171,19 +180,9 @@ bool ActiveLists::merge(size_t from_top, uint32_t offset, uint32_t free_first, C
   const ElementIndex x = locate(other.focus, offset, other.size);
   if (free_[x] < 2 || free_first > free_[x] - 2) return false;
   if (!take_choice_edges()) return false;
-  const ElementIndex px = prev_[x];
-  const ElementIndex x2 = new_element(vertex_[x], free_[x] - 2 - free_first);
-  free_[x] = free_first;
   // a -> x -> (the other list from x's successor round to x's predecessor)
   //   -> x2 -> b -> ... -> a.
-  next_[a] = x;
-  prev_[x] = a;
-  next_[px] = x2;
-  prev_[x2] = px;
-  next_[x2] = b;
-  prev_[b] = x2;
-  across_[a] = vertex_[b];
-  across_[x2] = vertex_[a];
+  const ElementIndex x2 = cut_at(a, x, free_first);
   size_ += other.size + 1;
   stack_.erase(stack_.begin() + static_cast<ptrdiff_t>(index));
   *face = {a, x, b};

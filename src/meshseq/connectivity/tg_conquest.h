@@ -114,6 +114,9 @@ class ActiveLists {
   ElementIndex new_element(uint32_t vertex, uint32_t free);
   // Shared by add/split/merge: conquers (a, x, b) for the focus a.
   bool take_choice_edges();
+  // Shared by split/merge: the face (focus a, x, a's successor), x's copy
+  // returned (see the definition).
+  ElementIndex cut_at(ElementIndex a, ElementIndex x, uint32_t free_first);
   void pop_list();
 
   IndexVector<ElementIndex, uint32_t> vertex_;
