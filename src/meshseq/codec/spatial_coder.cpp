@@ -18,9 +18,7 @@ using entropy::TreeModel;
 using entropy::UIntModel;
 
 // Rounded quotient, symmetric about zero (halves away from zero).
-inline int64_t round_div(int64_t sum, int64_t n) {
-  return sum >= 0 ? (sum + n / 2) / n : -((-sum + n / 2) / n);
-}
+inline int64_t round_div(int64_t sum, int64_t n) { return sum >= 0 ? (sum + n / 2) / n : -((-sum + n / 2) / n); }
 
 // The same in double precision, by a multiplication with 1/n, which gives
 // the same integer and is several times faster than a 64-bit division:
@@ -63,9 +61,7 @@ void scatter(const int32_t* position_layout, const CodingGraph& g, int32_t* out)
   }
 }
 
-inline bool is_temporal(Predictor p) {
-  return p == Predictor::kTemporalMean || p == Predictor::kTemporalParallelogram;
-}
+inline bool is_temporal(Predictor p) { return p == Predictor::kTemporalMean || p == Predictor::kTemporalParallelogram; }
 
 // Spatial predictions of `frame` (values, or changes from `ref` when given)
 // at position j.
@@ -176,8 +172,8 @@ inline __attribute__((always_inline)) int64_t predict_axis(Predictor p, int a, c
 }
 
 // All three axes of position j at once. Equal to predict_value() axis by axis.
-inline void predict3(const Predictor chosen[3], const int32_t* cur, const int32_t* ref, const CodingGraph& g, uint32_t j,
-                     bool lf, int64_t out[3]) {
+inline void predict3(const Predictor chosen[3], const int32_t* cur, const int32_t* ref, const CodingGraph& g,
+                     uint32_t j, bool lf, int64_t out[3]) {
   const Needs needs(chosen);
   const uint32_t* nb = g.neighbours.data() + g.offsets[j];
   const uint32_t n = g.offsets[j + 1] - g.offsets[j];
@@ -375,7 +371,8 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
             // within +-kMaxSpatialValue), not magnitude(), which caps at 2^20
             // for the contexts.
             if constexpr (!Coder::kDecoding) m1 = static_cast<uint32_t>(std::llabs(r[axis])) - 1;
-            if (!coder.mag(ctx->mag[static_cast<size_t>(axis)][static_cast<size_t>(std::min(bucket_of[axis], 3))], m1)) {
+            if (!coder.mag(ctx->mag[static_cast<size_t>(axis)][static_cast<size_t>(std::min(bucket_of[axis], 3))],
+                           m1)) {
               return false;
             }
             if constexpr (Coder::kDecoding) r[axis] = negative ? -(int64_t{m1} + 1) : int64_t{m1} + 1;
@@ -463,12 +460,10 @@ int64_t predict_value(Predictor p, const int32_t* cur, const int32_t* ref, const
   }
 }
 
-
-
 void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g, bool lf) {
   const uint32_t n = static_cast<uint32_t>(g.order.size());
-  const std::span<const Predictor> candidates = lf ? std::span<const Predictor>(kLfCandidates)
-                                                   : std::span<const Predictor>(kHfCandidates);
+  const std::span<const Predictor> candidates =
+      lf ? std::span<const Predictor>(kLfCandidates) : std::span<const Predictor>(kHfCandidates);
   StreamBuffers buf(n);
   // The unquantized values on the fixed-point grid (position layout), for
   // choosing predictors, and the inputs in position layout.
@@ -479,10 +474,10 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
     const int32_t* ref = buf.ref_of(frames, k, g);
     for (uint32_t j = 0; j < n; ++j) {
       for (size_t a = 0; a < 3; ++a) {
-        x[3 * j + a] = static_cast<double>(f.input[3 * size_t{g.order[j]} + a]) * kFractionOne /
-                       static_cast<double>(f.step[a]);
-        const double clamped = std::clamp(x[3 * j + a], -static_cast<double>(kMaxSpatialValue),
-                                          static_cast<double>(kMaxSpatialValue));
+        x[3 * j + a] =
+            static_cast<double>(f.input[3 * size_t{g.order[j]} + a]) * kFractionOne / static_cast<double>(f.step[a]);
+        const double clamped =
+            std::clamp(x[3 * j + a], -static_cast<double>(kMaxSpatialValue), static_cast<double>(kMaxSpatialValue));
         approx[3 * j + a] = static_cast<int32_t>(clamped >= 0 ? clamped + 0.5 : clamped - 0.5);
       }
     }
@@ -497,7 +492,8 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
         int64_t pred[3];
         predict3(same, approx.data(), approx_ref, g, j, lf, pred);
         for (int axis = 0; axis < 3; ++axis) {
-          cost[static_cast<size_t>(p)][axis] += residual_cost((value_at(approx.data(), j, axis) - pred[axis]) / kFractionOne);
+          cost[static_cast<size_t>(p)][axis] +=
+              residual_cost((value_at(approx.data(), j, axis) - pred[axis]) / kFractionOne);
         }
       }
     }

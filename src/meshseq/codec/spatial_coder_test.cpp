@@ -47,14 +47,14 @@ std::vector<Mesh> test_meshes() {
     // Two grids, a lone tetrahedron, and isolated vertices between them
     // and at the end (in no triangle).
     Mesh m{"components and isolated vertices", {}};
-    add_grid(m.c, 0, 4, 4);        // vertices 0..15
-    add_grid(m.c, 18, 5, 3);       // 16, 17 isolated; 18..32
-    const uint32_t t = 33;         // tetrahedron 33..36
+    add_grid(m.c, 0, 4, 4);   // vertices 0..15
+    add_grid(m.c, 18, 5, 3);  // 16, 17 isolated; 18..32
+    const uint32_t t = 33;    // tetrahedron 33..36
     m.c.triangles.push_back({t, t + 1, t + 2});
     m.c.triangles.push_back({t, t + 3, t + 1});
     m.c.triangles.push_back({t + 1, t + 3, t + 2});
     m.c.triangles.push_back({t, t + 2, t + 3});
-    m.c.vertex_count = 40;         // 37..39 isolated
+    m.c.vertex_count = 40;  // 37..39 isolated
     meshes.push_back(m);
   }
   {
@@ -74,9 +74,9 @@ std::vector<std::vector<float>> make_frames(uint32_t vertices, uint32_t count, f
   for (uint32_t k = 0; k < count; ++k) {
     for (uint32_t v = 0; v < vertices; ++v) {
       for (int a = 0; a < 3; ++a) {
-        frames[k][3 * v + a] =
-            scale * std::sin(0.3f * static_cast<float>(v) + 0.7f * static_cast<float>(a) + 0.2f * static_cast<float>(k)) +
-            noise(rng);
+        frames[k][3 * v + a] = scale * std::sin(0.3f * static_cast<float>(v) + 0.7f * static_cast<float>(a) +
+                                                0.2f * static_cast<float>(k)) +
+                               noise(rng);
       }
     }
   }
@@ -139,7 +139,8 @@ void check_round_trip(const std::string& what, const CodingGraph& g, bool lf,
   for (size_t k = 0; k < inputs.size(); ++k) {
     const std::vector<int32_t> cur = to_positions(dec.values[k], g);
     std::vector<int32_t> ref;
-    if (dec.frames[k].ref) ref = to_positions(std::vector<int32_t>(dec.frames[k].ref, dec.frames[k].ref + 3 * size_t{n}), g);
+    if (dec.frames[k].ref)
+      ref = to_positions(std::vector<int32_t>(dec.frames[k].ref, dec.frames[k].ref + 3 * size_t{n}), g);
     for (uint32_t j = 0; j < n; ++j) {
       for (int a = 0; a < 3; ++a) {
         const Predictor p = static_cast<Predictor>(dec.predictors[k][a]);
@@ -172,7 +173,8 @@ TEST(SpatialCoder, RoundTripsExactlyOnBoundariesComponentsAndIsolatedVertices) {
       const auto lf = make_frames(m.c.vertex_count, 5, 3.0f, rng);
       check_round_trip(where + ", LF", g, true, lf, {0.01f, 0.02f, 0.005f}, nullptr);
       std::vector<int32_t> reference(3 * size_t{m.c.vertex_count});
-      for (size_t i = 0; i < reference.size(); ++i) reference[i] = static_cast<int32_t>(lf[0][i] / 0.01f) * kFractionOne;
+      for (size_t i = 0; i < reference.size(); ++i)
+        reference[i] = static_cast<int32_t>(lf[0][i] / 0.01f) * kFractionOne;
       check_round_trip(where + ", LF with a reference", g, true, lf, {0.01f, 0.01f, 0.01f}, &reference);
       // HF: small detail coefficients, most of them zero at a coarse step.
       const auto hf = make_frames(m.c.vertex_count, 6, 0.05f, rng);
