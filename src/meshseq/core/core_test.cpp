@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "meshseq/core/byte_io.h"
 #include "meshseq/core/crc32.h"
 #include "meshseq/core/file.h"
+#include "meshseq/core/sequence.h"
 #include "meshseq/core/status.h"
 #include "meshseq/testing/testing.h"
 
@@ -103,6 +105,84 @@ TEST(InputFile, ReportsTruncationWithOffset) {
   EXPECT_EQ(s.code(), StatusCode::kTruncated);
   EXPECT_NE(s.message().find("offset 2"), std::string::npos) << s.message();
   EXPECT_EQ(InputFile::open(dir.file("missing")).status().code(), StatusCode::kIoError);
+}
+
+
+// copy_frames reads and writes on two threads: frames arrive in order and
+// complete, and a failure on either side stops both and is returned.
+class CountingSource final : public FrameSource {
+ public:
+  CountingSource(uint32_t frames, uint32_t vertices, int64_t fail_at) : fail_at_(fail_at) {
+    info_.frame_count = frames;
+    info_.vertex_count = vertices;
+  }
+  const SequenceInfo& info() const override { return info_; }
+  const Connectivity* connectivity() const override { return nullptr; }
+  Status read_frame(uint32_t index, std::span<float> xyz) override {
+    if (int64_t{index} == fail_at_) return Corrupt("frame {} unreadable", index);
+    for (size_t i = 0; i < xyz.size(); ++i) xyz[i] = static_cast<float>(index * 1000 + i);
+    return {};
+  }
+
+ private:
+  SequenceInfo info_;
+  int64_t fail_at_;
+};
+
+class CollectingSink final : public FrameSink {
+ public:
+  explicit CollectingSink(int64_t fail_at) : fail_at_(fail_at) {}
+  Status write_frame(std::span<const float> xyz) override {
+    if (static_cast<int64_t>(frames.size()) == fail_at_) return IoError("disk full at frame {}", frames.size());
+    frames.emplace_back(xyz.begin(), xyz.end());
+    return {};
+  }
+  Status finish() override {
+    finished = true;
+    return {};
+  }
+  std::vector<std::vector<float>> frames;
+  bool finished = false;
+
+ private:
+  int64_t fail_at_;
+};
+
+TEST(CopyFrames, CopiesEveryFrameInOrder) {
+  // More frames than the ring holds (64), and a single frame.
+  for (uint32_t count : {1u, 2u, 200u}) {
+    CountingSource source(count, 5, -1);
+    CollectingSink sink(-1);
+    ASSERT_TRUE(copy_frames(source, sink).ok());
+    ASSERT_EQ(sink.frames.size(), count);
+    EXPECT_TRUE(sink.finished);
+    for (uint32_t k = 0; k < count; ++k) {
+      for (size_t i = 0; i < 15; ++i) ASSERT_EQ(sink.frames[k][i], static_cast<float>(k * 1000 + i));
+    }
+  }
+}
+
+TEST(CopyFrames, AReadFailureStopsTheCopyAndIsReturned) {
+  for (int64_t fail_at : {0, 1, 63, 64, 150}) {
+    CountingSource source(200, 4, fail_at);
+    CollectingSink sink(-1);
+    const Status s = copy_frames(source, sink);
+    EXPECT_EQ(s.code(), StatusCode::kCorrupt) << fail_at;
+    EXPECT_NE(s.message().find("unreadable"), std::string::npos);
+    EXPECT_EQ(sink.frames.size(), static_cast<size_t>(fail_at));
+    EXPECT_FALSE(sink.finished);
+  }
+}
+
+TEST(CopyFrames, AWriteFailureStopsTheReaderAndIsReturned) {
+  for (int64_t fail_at : {0, 5, 199}) {
+    CountingSource source(200, 4, -1);
+    CollectingSink sink(fail_at);
+    const Status s = copy_frames(source, sink);
+    EXPECT_EQ(s.code(), StatusCode::kIoError) << fail_at;
+    EXPECT_EQ(sink.frames.size(), static_cast<size_t>(fail_at));
+    EXPECT_FALSE(sink.finished);
+  }
 }
 
 }  // namespace
