@@ -75,6 +75,85 @@ TEST(CodecCli, EncodeDecodeInfoAndEval) {
   EXPECT_EQ(run_meshseq({"decode", "-i", msq, "-o", out, "-y"}).exit_code, 0);
 }
 
+// The encode report and `info` list every subband: step, model (GGD sigma
+// and shape), predicted bits, and the actual bits of each level's stream.
+TEST(CodecCli, SubbandReportsInEncodeAndInfo) {
+  TempDir dir;
+  const std::string in = write_sample(dir);
+  for (const char* profile : {"default", "paper"}) {
+    for (std::vector<std::string> mode : {std::vector<std::string>{"--bpvf", "3"}, {"--kg", "0.5"}}) {
+      SCOPED_TRACE(std::string(profile) + " " + mode[0]);
+      const std::string msq = dir.file("m.msq"), report = dir.file("m.json");
+      std::vector<std::string> args{"encode", "-i", in, "-o", msq, "-y", "--profile", profile, "--keep-model", "-r",
+                                    report};
+      args.insert(args.end(), mode.begin(), mode.end());
+      auto e = run_meshseq(args);
+      ASSERT_EQ(e.exit_code, 0) << e.err;
+      auto j = nlohmann::json::parse(testing::read_bytes(report));
+      const size_t levels = j["levels"].get<size_t>();
+      ASSERT_TRUE(j.contains("subbands"));
+      ASSERT_TRUE(j.contains("streams"));
+      const auto& subbands = j["subbands"];
+      const auto& streams = j["streams"];
+      // Per GOF: LF and each HF level, x y z each.
+      const size_t gofs = (j["frames"].get<size_t>() + j["gof"].get<size_t>() - 1) / j["gof"].get<size_t>();
+      ASSERT_EQ(subbands.size(), gofs * 3 * (levels + 1));
+      ASSERT_EQ(streams.size(), gofs * (levels + 1));
+      for (const auto& s : subbands) {
+        for (const char* key : {"gof", "level", "band", "axis", "step", "sigma", "shape", "rate_sigma", "rate_shape",
+                                "predicted_bits", "correction"}) {
+          EXPECT_TRUE(s.contains(key)) << key;
+        }
+        EXPECT_GT(s["step"].get<double>(), 0.0);
+        EXPECT_GE(s["sigma"].get<double>(), 0.0);
+        EXPECT_EQ(s["rate_sigma"].is_null(), std::string(profile) == "paper");
+      }
+      const uint64_t bits_streams = j["bits"]["lf"].get<uint64_t>() + j["bits"]["hf"].get<uint64_t>();
+      EXPECT_EQ(j["actual_stream_bits_total"].get<uint64_t>(), bits_streams);
+      const double predicted = j["predicted_bits_total"].get<double>();
+      EXPECT_GT(predicted, 0.7 * bits_streams);
+      EXPECT_LT(predicted, 1.3 * bits_streams);
+      EXPECT_GT(j["bits"]["model"].get<uint64_t>(), 0u);
+      EXPECT_EQ(j["bits"]["total"].get<uint64_t>(), 8 * j["bytes"].get<uint64_t>());
+
+      // info reads the same from the file (the model from its 'M' chunk).
+      auto info = run_meshseq({"info", "-i", msq, "--json"});
+      ASSERT_EQ(info.exit_code, 0) << info.err;
+      auto ij = nlohmann::json::parse(info.out);
+      ASSERT_EQ(ij["subbands"].size(), subbands.size());
+      for (size_t i = 0; i < subbands.size(); ++i) {
+        EXPECT_EQ(ij["subbands"][i]["step"], subbands[i]["step"]);
+        EXPECT_NEAR(ij["subbands"][i]["sigma"].get<double>(), subbands[i]["sigma"].get<double>(),
+                    1e-3 * subbands[i]["sigma"].get<double>());
+        EXPECT_NEAR(ij["subbands"][i]["predicted_bits"].get<double>(), subbands[i]["predicted_bits"].get<double>(),
+                    1e-3 * subbands[i]["predicted_bits"].get<double>() + 1e-9);
+      }
+      for (size_t i = 0; i < streams.size(); ++i) EXPECT_EQ(ij["streams"][i]["actual_bits"], streams[i]["actual_bits"]);
+      EXPECT_EQ(ij["bits"], j["bits"]);
+      auto text = run_meshseq({"info", "-i", msq});
+      ASSERT_EQ(text.exit_code, 0) << text.err;
+      for (const char* word : {"sigma", "shape", "predicted", "actual", "HF4", "'M' chunk"}) {
+        EXPECT_NE(text.out.find(word), std::string::npos) << word << " in " << text.out;
+      }
+    }
+  }
+  // Without --keep-model info still lists steps and actual bits, and says
+  // where the model is; with --quality there is no model at all.
+  const std::string msq = dir.file("q.msq"), report = dir.file("q.json");
+  ASSERT_EQ(run_meshseq({"encode", "-i", in, "-o", msq, "--quality", "8", "-r", report}).exit_code, 0);
+  auto j = nlohmann::json::parse(testing::read_bytes(report));
+  EXPECT_TRUE(j["predicted_bits_total"].is_null());
+  EXPECT_NE(j["model"].get<std::string>().find("none"), std::string::npos);
+  EXPECT_TRUE(j["subbands"][0]["predicted_bits"].is_null());
+  EXPECT_GT(j["subbands"][0]["step"].get<double>(), 0.0);
+  auto info = run_meshseq({"info", "-i", msq, "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  auto ij = nlohmann::json::parse(info.out);
+  EXPECT_NE(ij["model"].get<std::string>().find("--keep-model"), std::string::npos);
+  EXPECT_EQ(ij["actual_stream_bits_total"], j["actual_stream_bits_total"]);
+  EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("k.msq"), "--keep-model"}).exit_code, 2);
+}
+
 TEST(CodecCli, DamagedFilesAndBadOptions) {
   TempDir dir;
   const std::string in = write_sample(dir);

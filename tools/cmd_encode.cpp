@@ -81,7 +81,11 @@ void add_encode(CLI::App& app, Action& action) {
   cmd->add_flag("--no-vertex-order", a->drop_vertex_order,
                 "Do not send the permutation that restores the input vertex order (smaller; the decoded "
                 "vertices then come in the connectivity coder's order, consistently in faces and frames)");
-  cmd->add_option("-r,--report", a->report_path, "Write a JSON report of the encode");
+  cmd->add_option("-r,--report", a->report_path,
+                  "Write a JSON report of the encode (with the model, step, predicted and actual bits per subband)");
+  cmd->add_flag("--keep-model", a->options.keep_model,
+                "Keep the allocation's model (per subband: GGD parameters, predicted bits) in the file for "
+                "`meshseq info` (an 'M' chunk that decoders skip; about 130 bytes per GOF, counted in --bpvf)");
   cmd->add_flag("-y,--overwrite", a->overwrite, "Overwrite existing outputs");
   cmd->add_flag("-v,--verbose", a->verbose, "Show progress");
   cmd->callback([a, &action] { action = [a] { return run_encode(*a); }; });

@@ -22,12 +22,16 @@ int info_msq(const InfoArgs& a) {
   if (!decoder.ok()) return report(decoder.status());
   auto r = (*decoder)->report();
   if (!r.ok()) return report(r.status());
+  auto table = subband_table(*r);
+  if (!table.ok()) return report(std::move(table).take_status().context(a.input));
   if (a.json) {
     nlohmann::json j = msq_report_json(*r);
     j["file"] = a.input;
+    add_subbands_json(*table, j);
     std::printf("%s\n", j.dump().c_str());
   } else {
     print_msq_report(a.input, *r);
+    print_subband_table(*table);
   }
   return kExitOk;
 }

@@ -24,6 +24,7 @@ nlohmann::json bits_json(const codec::PartBits& b) {
   j["permutation"] = b.permutation;
   j["compensation"] = b.compensation;
   j["lf"] = b.lf;
+  j["model"] = b.model;
   uint64_t hf = 0;
   for (uint64_t x : b.hf) hf += x;
   j["hf"] = hf;
@@ -50,7 +51,12 @@ nlohmann::json encode_report_json(const codec::EncodeResult& r, const codec::Enc
   j["levels"] = r.header.levels;
   j["clusters"] = r.header.clusters;
   j["compensation"] = r.header.compensation;
+  j["rate_control"] = o.target_bpvf ? "bpvf" : o.target_kg ? "kg" : "quality";
+  if (o.target_bpvf) j["target_bpvf"] = *o.target_bpvf;
+  if (o.target_kg) j["target_kg_percent"] = *o.target_kg;
   j["quality"] = o.quality;
+  j["attempts"] = r.attempts;
+  add_subbands_json(subband_table(r), j);
   return j;
 }
 
@@ -108,6 +114,162 @@ void print_msq_report(const std::string& path, const codec::FileReport& r) {
   line("compensation", r.bits.compensation);
   line("LF", r.bits.lf);
   for (size_t j = 0; j < r.bits.hf.size(); ++j) line(fmt::format("HF level {}", j + 1).c_str(), r.bits.hf[j]);
+  if (r.bits.model) line("model", r.bits.model);
+}
+
+namespace {
+
+std::string band_name(uint32_t level) { return level == 0 ? std::string("LF") : fmt::format("HF{}", level); }
+constexpr const char* kAxes[3] = {"x", "y", "z"};
+
+float step_of(const codec::GofSteps& s, uint32_t level, uint32_t axis) {
+  return level == 0 ? s.lf[axis] : s.hf[level - 1][axis];
+}
+
+}  // namespace
+
+SubbandTable subband_table(const codec::EncodeResult& r) {
+  SubbandTable t;
+  t.levels = r.header.levels;
+  t.steps = r.gof_steps;
+  t.actual_bits = r.actual_bits;
+  t.model = r.subbands;
+  t.rate_fits = r.header.profile != codec::Profile::kPaper;
+  t.model_source = t.model.empty() ? "none: one uniform step for every subband (--quality), no model"
+                                   : "the encoder's allocation";
+  return t;
+}
+
+StatusOr<SubbandTable> subband_table(const codec::FileReport& r) {
+  SubbandTable t;
+  t.levels = r.header.levels;
+  for (const auto& g : r.gofs) {
+    t.steps.push_back(g.steps);
+    std::vector<uint64_t> bits{8 * g.lf_bytes};
+    for (uint64_t b : g.hf_bytes) bits.push_back(8 * b);
+    t.actual_bits.push_back(std::move(bits));
+  }
+  if (r.model.empty()) {
+    t.model_source = "not in the file (encode with --bpvf or --kg and --keep-model to keep it)";
+    return t;
+  }
+  auto model = codec::parse_model(r.model, static_cast<uint32_t>(r.gofs.size()), r.header.levels);
+  if (!model.ok()) return std::move(model).take_status();
+  t.model = std::move(*model);
+  for (codec::SubbandReport& s : t.model) {
+    s.step = step_of(t.steps[s.gof], s.level, s.axis);
+    t.rate_fits = t.rate_fits || s.rate_sigma > 0;
+  }
+  t.model_source = "the encoder's allocation (the file's 'M' chunk)";
+  return t;
+}
+
+void add_subbands_json(const SubbandTable& t, nlohmann::json& j) {
+  const size_t per_gof = 3 + 3 * size_t{t.levels};
+  const bool modelled = !t.model.empty();
+  nlohmann::json subbands = nlohmann::json::array(), streams = nlohmann::json::array();
+  double predicted_total = 0;
+  uint64_t actual_total = 0;
+  for (size_t g = 0; g < t.steps.size(); ++g) {
+    for (uint32_t level = 0; level <= t.levels; ++level) {
+      double predicted = 0;
+      for (uint32_t axis = 0; axis < 3; ++axis) {
+        nlohmann::json x;
+        x["gof"] = g;
+        x["level"] = level;
+        x["band"] = band_name(level);
+        x["axis"] = kAxes[axis];
+        x["step"] = step_of(t.steps[g], level, axis);
+        const size_t b = g * per_gof + (level == 0 ? axis : 3 + 3 * (level - 1) + axis);
+        if (modelled && b < t.model.size()) {
+          const codec::SubbandReport& m = t.model[b];
+          x["sigma"] = m.sigma;
+          x["shape"] = m.shape;
+          x["rate_sigma"] = t.rate_fits ? nlohmann::json(m.rate_sigma) : nlohmann::json(nullptr);
+          x["rate_shape"] = t.rate_fits ? nlohmann::json(m.rate_shape) : nlohmann::json(nullptr);
+          x["predicted_bits"] = m.predicted_bits;
+          x["correction"] = m.correction;
+          predicted += m.predicted_bits;
+        } else {
+          for (const char* k : {"sigma", "shape", "rate_sigma", "rate_shape", "predicted_bits", "correction"}) {
+            x[k] = nullptr;
+          }
+        }
+        subbands.push_back(x);
+      }
+      nlohmann::json st;
+      st["gof"] = g;
+      st["level"] = level;
+      st["band"] = band_name(level);
+      st["actual_bits"] = t.actual_bits[g][level];
+      st["predicted_bits"] = modelled ? nlohmann::json(predicted) : nlohmann::json(nullptr);
+      streams.push_back(st);
+      predicted_total += predicted;
+      actual_total += t.actual_bits[g][level];
+    }
+  }
+  j["model"] = t.model_source;
+  j["subbands"] = subbands;
+  j["streams"] = streams;
+  j["predicted_bits_total"] = modelled ? nlohmann::json(predicted_total) : nlohmann::json(nullptr);
+  j["actual_stream_bits_total"] = actual_total;
+}
+
+void print_subband_table(const SubbandTable& t) {
+  const size_t per_gof = 3 + 3 * size_t{t.levels};
+  const bool modelled = !t.model.empty();
+  std::printf("  subbands, model: %s\n", t.model_source.c_str());
+  std::printf("  (x y z of a band are coded in one stream: actual bits per stream, on its xyz line)\n");
+  std::printf("  %4s %-4s %-4s %10s %10s %5s", "GOF", "band", "axis", "step", "sigma", "shape");
+  if (t.rate_fits) std::printf(" %10s %5s", "res.sigma", "shape");
+  std::printf(" %12s %12s %7s\n", "predicted", "actual", "act/pre");
+  auto dash = [](int width) { std::printf(" %*s", width, "-"); };
+  double predicted_total = 0;
+  uint64_t actual_total = 0;
+  for (size_t g = 0; g < t.steps.size(); ++g) {
+    for (uint32_t level = 0; level <= t.levels; ++level) {
+      double predicted = 0;
+      for (uint32_t axis = 0; axis < 3; ++axis) {
+        std::printf("  %4zu %-4s %-4s %10.4g", g, band_name(level).c_str(), kAxes[axis],
+                    static_cast<double>(step_of(t.steps[g], level, axis)));
+        const size_t b = g * per_gof + (level == 0 ? axis : 3 + 3 * (level - 1) + axis);
+        if (modelled && b < t.model.size()) {
+          const codec::SubbandReport& m = t.model[b];
+          std::printf(" %10.4g %5.2f", m.sigma, m.shape);
+          if (t.rate_fits) std::printf(" %10.4g %5.2f", m.rate_sigma, m.rate_shape);
+          std::printf(" %12.0f\n", m.predicted_bits);
+          predicted += m.predicted_bits;
+        } else {
+          dash(10), dash(5);
+          if (t.rate_fits) dash(10), dash(5);
+          dash(12);
+          std::printf("\n");
+        }
+      }
+      const uint64_t actual = t.actual_bits[g][level];
+      std::printf("  %4zu %-4s %-4s %10s %10s %5s", g, band_name(level).c_str(), "xyz", "", "", "");
+      if (t.rate_fits) std::printf(" %10s %5s", "", "");
+      if (modelled) {
+        std::printf(" %12.0f %12llu", predicted, static_cast<unsigned long long>(actual));
+        if (predicted >= 1.0) {
+          std::printf(" %7.3f\n", static_cast<double>(actual) / predicted);
+        } else {
+          std::printf(" %7s\n", "-");
+        }
+      } else {
+        std::printf(" %12s %12llu\n", "-", static_cast<unsigned long long>(actual));
+      }
+      predicted_total += predicted;
+      actual_total += actual;
+    }
+  }
+  if (modelled) {
+    std::printf("  all subbands: predicted %.0f bits, actual %llu bits (actual / predicted %.3f)\n", predicted_total,
+                static_cast<unsigned long long>(actual_total),
+                predicted_total > 0 ? static_cast<double>(actual_total) / predicted_total : 0.0);
+  } else {
+    std::printf("  all subbands: actual %llu bits\n", static_cast<unsigned long long>(actual_total));
+  }
 }
 
 Status write_json_file(const std::string& path, const nlohmann::json& j, bool overwrite) {

@@ -13,7 +13,8 @@ target_sources(meshseq_dec PRIVATE
 # Encoder only.
 if(NOT MESHSEQ_DECODER_ONLY)
   target_sources(meshseq_lib PRIVATE
-    enc_clusters.cpp enc_rd_model.cpp enc_allocation.cpp enc_gof.cpp enc_rate_control.cpp encoder.cpp)
+    enc_clusters.cpp enc_rd_model.cpp enc_allocation.cpp enc_gof.cpp enc_rate_control.cpp encoder.cpp
+    model_chunk.cpp)
 endif()
 meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rd_model_test.cpp rate_control_test.cpp
-  codec_real_data_test.cpp robustness_test.cpp LIBS meshseq_lib)
+  codec_real_data_test.cpp robustness_test.cpp model_report_test.cpp LIBS meshseq_lib)

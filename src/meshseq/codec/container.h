@@ -33,6 +33,7 @@ enum class ChunkType : uint8_t {
   kConnectivity = 'C',
   kGof = 'G',
   kIndex = 'I',
+  kModel = 'M',  // optional, after the index: the allocation's model (model_chunk.h); decoders skip it
 };
 
 enum class Profile : uint8_t { kDefault = 0, kPaper = 1 };

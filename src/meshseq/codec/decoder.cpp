@@ -70,6 +70,16 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open(std::unique_ptr<ByteSource> sou
     return Corrupt("{}: offset {}: index offset {} is outside the file", name, trailer_offset, index_offset);
   }
   MESHSEQ_RETURN_IF_ERROR(read_chunk(src, index_offset, ChunkType::kIndex, &payload, &next));
+  // The optional 'M' chunk (encode --keep-model) is skipped: only its
+  // framing is checked here, its payload is for `info` (report()).
+  uint8_t model_head[5];
+  if (next != trailer_offset && trailer_offset - next >= kChunkOverhead &&
+      src.read_at(next, model_head).ok() && model_head[0] == static_cast<uint8_t>(ChunkType::kModel)) {
+    uint32_t length = 0;
+    std::memcpy(&length, model_head + 1, 4);
+    if constexpr (std::endian::native == std::endian::big) length = byteswap_value(length);
+    if (length == trailer_offset - next - kChunkOverhead) d->model_offset_ = next, next = trailer_offset;
+  }
   if (next != trailer_offset) {
     return Corrupt("{}: offset {}: {} unexpected bytes between the index and the trailer", name, next,
                    trailer_offset - next);
@@ -218,7 +228,14 @@ StatusOr<FileReport> Decoder::report() const {
     info.bytes = bytes.size() + kChunkOverhead;
     info.steps = p->steps;
     info.cluster_mode = p->cluster_mode;
+    info.lf_bytes = p->lf_bytes;
+    info.hf_bytes.assign(p->hf_bytes.begin(), p->hf_bytes.end());
     r.gofs.push_back(std::move(info));
+  }
+  if (model_offset_ != 0) {
+    uint64_t next = 0;
+    MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, model_offset_, ChunkType::kModel, &r.model, &next));
+    r.bits.model = 8 * (r.model.size() + kChunkOverhead);
   }
   r.bits.header = 8 * r.bytes - r.bits.total();
   return r;

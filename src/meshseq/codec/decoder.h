@@ -30,8 +30,13 @@ struct FileReport {
     uint64_t bytes = 0;
     GofSteps steps;
     ClusterMode cluster_mode = ClusterMode::kSingle;
+    uint64_t lf_bytes = 0;               // of the LF stream
+    std::vector<uint64_t> hf_bytes;      // of each HF level's stream
   };
   std::vector<Gof> gofs;
+  // The payload of the optional 'M' chunk (CRC checked; parse with
+  // model_chunk.h), empty without one.
+  std::vector<uint8_t> model;
 };
 
 class Decoder final : public FrameSource {
@@ -73,6 +78,7 @@ class Decoder final : public FrameSource {
   uint64_t permutation_bytes_ = 0;
   std::vector<uint64_t> gof_offsets_;
   uint64_t index_offset_ = 0;
+  uint64_t model_offset_ = 0;  // of the optional 'M' chunk, 0 without one
   CodingGraph graph_;
 
   // State of the GOF decoded last.

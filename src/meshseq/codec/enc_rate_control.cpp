@@ -9,7 +9,7 @@ RateController::RateController(const FileHeader& h, std::optional<double> target
                                std::optional<double> target_kg, bool two_pass)
     : h_(h), target_bpvf_(target_bpvf), target_kg_(target_kg), two_pass_(two_pass), corrections_(h.levels + 1, 1.0) {}
 
-void RateController::start(uint64_t bytes_before_gofs) {
+void RateController::start(uint64_t bytes_before_gofs, uint64_t extra_tail_bytes) {
   // lambda ~ distortion per bit ~ step^2: a first guess from the bounding box.
   const double diag = std::max(double{h_.bbox_diagonal}, 1e-30);
   lambda_hint_ = diag * diag * std::exp2(-20.0);
@@ -19,7 +19,8 @@ void RateController::start(uint64_t bytes_before_gofs) {
   if (target_bpvf_) {
     const double vf = static_cast<double>(h_.vertex_count) * h_.frame_count;
     // The tail: index (up to ~3 bytes per GOF) and trailer.
-    const double tail = 8.0 * (kChunkOverhead + kTrailerBytes + 4 + 3.0 * h_.gof_count());
+    const double tail =
+        8.0 * (kChunkOverhead + kTrailerBytes + 4 + 3.0 * h_.gof_count() + static_cast<double>(extra_tail_bytes));
     total_bits_ = *target_bpvf_ * vf - 8.0 * static_cast<double>(bytes_before_gofs) - tail;
   }
 }

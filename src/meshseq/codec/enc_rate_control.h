@@ -47,8 +47,9 @@ class RateController {
   bool rate_mode() const { return target_bpvf_.has_value(); }
 
   // Everything written before the first GOF chunk (preamble, header,
-  // connectivity).
-  void start(uint64_t bytes_before_gofs);
+  // connectivity), and the bytes after the index known in advance (the
+  // optional 'M' chunk).
+  void start(uint64_t bytes_before_gofs, uint64_t extra_tail_bytes = 0);
 
   // First pass (two-pass only): one call per GOF, in order, then plan().
   // `at` is sampled on a grid of multipliers (kPlanSamples, kPlanStep apart).

@@ -145,17 +145,22 @@ FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) 
   return h;
 }
 
+// `problem`: the one the kept attempt was allocated on (its rate corrections
+// included).
 void report_subbands(uint32_t g, const AllocationProblem& problem, const GofPayload& payload, const Allocation& a,
                      EncodeResult& result) {
   for (size_t b = 0; b < problem.subbands.size(); ++b) {
+    const SubbandModel& m = problem.subbands[b];
     SubbandReport s;
     s.gof = g;
     s.level = b < 3 ? 0 : static_cast<uint32_t>(1 + (b - 3) / 3);
     s.axis = static_cast<uint32_t>(b % 3);
-    s.sigma = problem.subbands[b].fit.sigma;
-    s.shape = problem.subbands[b].fit.shape;
+    s.sigma = m.fit.sigma;
+    s.shape = m.fit.shape;
+    if (m.rate_fit) s.rate_sigma = m.rate_fit->sigma, s.rate_shape = m.rate_fit->shape;
     s.step = s.level == 0 ? payload.steps.lf[s.axis] : payload.steps.hf[s.level - 1][s.axis];
     s.predicted_bits = a.subband_bits[b];
+    s.correction = m.correction;
     result.subbands.push_back(s);
   }
 }
@@ -178,6 +183,9 @@ Status validate_options(const EncoderOptions& o) {
   }
   if (o.target_kg && !(*o.target_kg > 0 && *o.target_kg < 100)) {
     return InvalidArgument("--kg {} is out of range", *o.target_kg);
+  }
+  if (o.keep_model && !o.target_bpvf && !o.target_kg) {
+    return InvalidArgument("--keep-model needs --bpvf or --kg (with --quality no model is used)");
   }
   return {};
 }
@@ -244,7 +252,10 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
     if (paper) return [&problem](double lambda) { return allocate_for_lambda(problem, lambda); };
     return [&problem](double lambda) { return allocate_weighted(problem, lambda); };
   };
-  rate.start(offset);
+  // The 'M' chunk's size is known in advance: part of the --bpvf budget.
+  const bool rate_fits = !paper;
+  const uint64_t model_bytes = options.keep_model ? model_chunk_bytes(gofs, h.levels, rate_fits) : 0;
+  rate.start(offset, model_bytes);
   std::vector<float> frames, originals, recon, attempt_recon;
   if (controlled && rate.two_pass()) {
     GofReader reader(frames_in, h);
@@ -308,6 +319,7 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
       double best_miss = INFINITY;
       GofPayload best;
       Allocation best_allocation;
+      AllocationProblem best_problem;
       // First attempt from the models; then the multiplier is corrected on
       // what the attempts actually gave (Newton with the model's slope, then
       // the secant through the last two), which converges whatever the
@@ -351,6 +363,7 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
           best_miss = std::abs(actual - target);
           best = std::move(trial);
           best_allocation = a;
+          best_problem = corrected;
           chunk = std::move(c);
           recon.swap(attempt_recon);
           chunk_error = err;
@@ -358,7 +371,7 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
         if (rate.acceptable(actual, target, last)) break;
       }
       payload = std::move(best);
-      report_subbands(g, problem, payload, best_allocation, result);
+      report_subbands(g, best_problem, payload, best_allocation, result);
     }
     rate.commit(8.0 * static_cast<double>(chunk.size()), spread, chunk_error);
     gof_offsets.push_back(offset);
@@ -373,6 +386,7 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
       actual.push_back(8 * payload.hf_bytes[j]);
     }
     result.actual_bits.push_back(std::move(actual));
+    result.gof_steps.push_back(payload.steps);
 
     for (uint32_t t = 0; t < layout.frames; ++t) {
       std::span<const float> rec(recon.data() + size_t{t} * stride, stride);
@@ -388,6 +402,14 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
   ByteWriter tail;
   const uint64_t index_offset = offset;
   append_chunk(tail, ChunkType::kIndex, serialize_index(gof_offsets));
+  if (options.keep_model) {
+    const size_t before = tail.size();
+    append_chunk(tail, ChunkType::kModel, serialize_model(result.subbands, gofs, h.levels, rate_fits));
+    result.bits.model = 8 * (tail.size() - before);
+    if (tail.size() - before != model_bytes) {
+      return Internal("model chunk of {} bytes, {} planned", tail.size() - before, model_bytes);
+    }
+  }
   tail.write_le(index_offset);
   tail.write_bytes(kTrailerMagic.data(), kTrailerMagic.size());
   offset += tail.size();

@@ -10,6 +10,8 @@
 
 #include "meshseq/codec/codec.h"
 #include "meshseq/codec/compensation.h"
+#include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/model_chunk.h"
 #include "meshseq/metrics/metrics.h"
 
 namespace meshseq::codec {
@@ -44,19 +46,13 @@ struct EncoderOptions {
   // except for --profile paper, which codes the paper's index order).
   std::optional<bool> traversal_order;
   connectivity::EncodeOptions connectivity;
+  // Keep the allocation's model (per subband: GGD parameters, predicted
+  // bits) in an 'M' chunk for `meshseq info` (model_chunk.h; decoders skip
+  // it). Only with target_bpvf or target_kg (without them there is no
+  // model); its bytes count in the --bpvf budget.
+  bool keep_model = false;
   // Called after each GOF with the number of frames done.
   std::function<void(uint32_t done, uint32_t total)> progress;
-};
-
-// What the allocation chose and predicted for one subband of one GOF
-// (`info` and the encode report list these).
-struct SubbandReport {
-  uint32_t gof = 0;
-  uint32_t level = 0;  // 0 = LF, j = HF level j
-  uint32_t axis = 0;
-  double sigma = 0.0, shape = 0.0;
-  float step = 0.0f;
-  double predicted_bits = 0.0;  // by the model, with its correction
 };
 
 struct EncodeResult {
@@ -65,8 +61,13 @@ struct EncodeResult {
   PartBits bits;
   ErrorMetrics error;  // of the reconstruction (equal to the decoder's output)
   double seconds = 0.0;
-  std::vector<SubbandReport> subbands;  // with --bpvf / --kg
-  // Actual bits per GOF and level (0 = LF), for comparing with predictions.
+  // The model of every subband of every GOF ((3 + 3L) per GOF, model_chunk.h
+  // order), with --bpvf / --kg; empty with --quality (one step, no model).
+  std::vector<SubbandReport> subbands;
+  // The steps coded in each GOF (every mode).
+  std::vector<GofSteps> gof_steps;
+  // Actual bits per GOF and level (0 = LF): the lengths of the coefficient
+  // streams, which code x, y and z together (so there is no per-axis figure).
   std::vector<std::vector<uint64_t>> actual_bits;
   uint32_t attempts = 0;  // GOF encodings, retries included
   double bpvf() const {
