@@ -172,6 +172,9 @@ void RateController::learn(const Allocation& a, const GofPayload& g, double actu
 
 bool RateController::acceptable(double actual, double target, bool last) const {
   const double tolerance = target_bpvf_ ? (last ? 0.01 : 0.03) : (last ? 0.03 : 0.06);
+  // The last GOF's miss is the file's: for a rate, 0.5 % of the file's budget
+  // is close enough however small the GOF.
+  if (target_bpvf_ && last && std::abs(actual - target) <= 0.005 * total_bits_) return true;
   return std::abs(actual - target) <= tolerance * target;
 }
 

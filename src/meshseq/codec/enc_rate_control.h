@@ -38,6 +38,14 @@ namespace meshseq::codec {
 class RateController {
  public:
   static constexpr int kMaxAttempts = 3;
+  // The last GOF takes what remains of the budget, so the file's rate
+  // depends on it alone: it may try up to kMaxAttemptsLast times, and so may
+  // a GOF whose best attempt still misses by more than kFarMiss (which would
+  // leave too little, or too much, to the GOFs after it: samba at 0.5 bpvf,
+  // the next-to-last GOF 29 % over after 3 attempts, left the last one
+  // nothing but its side information).
+  static constexpr int kMaxAttemptsLast = 8;
+  static constexpr double kFarMiss = 0.1;
 
   // Exactly one of target_bpvf and target_kg is set.
   RateController(const FileHeader& h, std::optional<double> target_bpvf, std::optional<double> target_kg,

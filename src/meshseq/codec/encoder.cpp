@@ -322,32 +322,49 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
       AllocationProblem best_problem;
       // First attempt from the models; then the multiplier is corrected on
       // what the attempts actually gave (Newton with the model's slope, then
-      // the secant through the last two), which converges whatever the
-      // models' bias on this GOF.
+      // the secant through the last two, and once two attempts bracket the
+      // target, the secant inside the bracket, kept away from its ends),
+      // which converges whatever the models' bias on this GOF. From the
+      // second attempt on the rate corrections stay those learnt from the
+      // first, so that the attempts share one mapping from multiplier to
+      // steps and a bracket stays a bracket.
       std::vector<std::pair<double, double>> tried;  // (log2 lambda, log2 actual)
-      for (int attempt = 0; attempt < RateController::kMaxAttempts; ++attempt) {
+      std::optional<AllocationProblem> frozen;
+      const double log_target = std::log2(std::max(target, 1e-300));
+      for (int attempt = 0; attempt < RateController::kMaxAttemptsLast; ++attempt) {
         GofPayload trial = payload;
-        const AllocationProblem corrected = rate.with_corrections(problem);
+        if (attempt == 1) frozen = rate.with_corrections(problem);
+        const AllocationProblem corrected = frozen ? *frozen : rate.with_corrections(problem);
         const AllocationAt at = allocation_at(corrected);
         Allocation a;
         if (tried.empty()) {
           a = rate.allocate(at, target, side_bits);
         } else {
           const auto value = [&](const Allocation& x) { return rate.rate_mode() ? x.bits + side_bits : x.distortion; };
-          double slope;
-          if (tried.size() == 1) {
-            const double l0 = tried[0].first;
-            slope = (std::log2(std::max(value(at(std::exp2(l0 + 0.5))), 1e-300)) -
-                     std::log2(std::max(value(at(std::exp2(l0 - 0.5))), 1e-300)));
+          // The bracket among the attempts with the frozen mapping: the
+          // latest attempt on either side of the target (once there is a
+          // bracket every attempt falls inside it, so this is the tightest).
+          std::optional<std::pair<double, double>> under, over;
+          for (size_t k = 1; k < tried.size(); ++k) (tried[k].second < log_target ? under : over) = tried[k];
+          double next;
+          if (under && over && under->first != over->first) {
+            const double f = (log_target - under->second) / (over->second - under->second);
+            next = under->first + std::clamp(f, 0.1, 0.9) * (over->first - under->first);
           } else {
-            const auto& [l1, v1] = tried[tried.size() - 2];
-            const auto& [l2, v2] = tried.back();
-            slope = l2 != l1 ? (v2 - v1) / (l2 - l1) : 0.0;
+            double slope;
+            if (tried.size() == 1) {
+              const double l0 = tried[0].first;
+              slope = (std::log2(std::max(value(at(std::exp2(l0 + 0.5))), 1e-300)) -
+                       std::log2(std::max(value(at(std::exp2(l0 - 0.5))), 1e-300)));
+            } else {
+              const auto& [l1, v1] = tried[tried.size() - 2];
+              const auto& [l2, v2] = tried.back();
+              slope = l2 != l1 ? (v2 - v1) / (l2 - l1) : 0.0;
+            }
+            if (rate.rate_mode() ? slope >= -1e-3 : slope <= 1e-3) slope = rate.rate_mode() ? -0.3 : 1.0;
+            next = tried.back().first + std::clamp((log_target - tried.back().second) / slope, -8.0, 8.0);
           }
-          // Rate falls and distortion grows with lambda.
-          if (rate.rate_mode() ? slope >= -1e-3 : slope <= 1e-3) slope = rate.rate_mode() ? -0.3 : 1.0;
-          const double step = std::clamp((std::log2(std::max(target, 1e-300)) - tried.back().second) / slope, -8.0, 8.0);
-          a = at(std::exp2(tried.back().first + step));
+          a = at(std::exp2(next));
         }
         trial.steps = a.steps;
         gof_encoder.quantize(trial, layout, carry);
@@ -369,6 +386,10 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
           chunk_error = err;
         }
         if (rate.acceptable(actual, target, last)) break;
+        // Other GOFs stop after kMaxAttempts unless they missed by far.
+        if (!last && attempt + 1 >= RateController::kMaxAttempts && best_miss <= RateController::kFarMiss * target) {
+          break;
+        }
       }
       payload = std::move(best);
       report_subbands(g, best_problem, payload, best_allocation, result);
