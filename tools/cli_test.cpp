@@ -171,6 +171,12 @@ TEST(CodecCli, DamagedFilesAndBadOptions) {
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--gof", "30"}).exit_code, 2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--bpvf", "1", "--kg", "1"}).exit_code, 2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.pc2")}).exit_code, 2);
+  EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--bpvf", "1", "--rate-plan", "frame"}).exit_code,
+            2);
+  EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--bpvf", "1", "--rate-plan", "sequence",
+                         "--profile", "paper"})
+                .exit_code,
+            0);
 }
 
 TEST(CodecCli, DemoRunsTheMainJob) {

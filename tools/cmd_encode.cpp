@@ -14,7 +14,7 @@ namespace meshseq::cli {
 namespace {
 
 struct EncodeArgs {
-  std::string input, mesh, output, report_path;
+  std::string input, mesh, output, report_path, rate_plan;
   codec::EncoderOptions options;
   bool overwrite = false, verbose = false, no_compensation = false, drop_vertex_order = false;
 };
@@ -30,6 +30,7 @@ int run_encode(const EncodeArgs& a) {
   codec::EncoderOptions options = a.options;
   options.compensation = !a.no_compensation;
   options.connectivity.keep_vertex_order = !a.drop_vertex_order;
+  if (!a.rate_plan.empty()) options.two_pass = a.rate_plan == "sequence";
   if (Status s = codec::validate_options(options); !s.ok()) return usage_error(s.message());
   io::SourceOptions so;
   so.mesh_path = a.mesh;
@@ -78,6 +79,11 @@ void add_encode(CLI::App& app, Action& action) {
                                                        {"paper", codec::Profile::kPaper}};
   cmd->add_option("--profile", a->options.profile, "default (the best coder) or paper (exactly the paper's coder)")
       ->transform(CLI::CheckedTransformer(profiles, CLI::ignore_case));
+  cmd->add_option("--rate-plan", a->rate_plan,
+                  "How --bpvf / --kg spread over the GOFs: sequence (one multiplier planned over the whole "
+                  "sequence; the default profile's default) or gof (a budget per GOF, the paper's; --profile "
+                  "paper's default)")
+      ->check(CLI::IsMember({"sequence", "gof"}));
   cmd->add_flag("--no-vertex-order", a->drop_vertex_order,
                 "Do not send the permutation that restores the input vertex order (smaller; the decoded "
                 "vertices then come in the connectivity coder's order, consistently in faces and frames)");

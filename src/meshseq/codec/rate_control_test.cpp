@@ -62,6 +62,29 @@ TEST_P(RateTarget, KgErrorLandsWithinFivePercentOfTheTarget) {
   }
 }
 
+// Either rate plan with either profile (--rate-plan): the paper's allocation
+// with one multiplier over the sequence, the default's with a budget per GOF.
+TEST_P(RateTarget, EitherRatePlanMeetsTheTargets) {
+  for (double r : {1.0, 4.0}) {
+    EncoderOptions o;
+    o.profile = GetParam();
+    o.two_pass = GetParam() == Profile::kPaper;
+    o.target_bpvf = r;
+    std::vector<uint8_t> bytes;
+    auto result = encode_sample(o, &bytes);
+    ASSERT_TRUE(result.ok()) << result.status().message();
+    EXPECT_NEAR(result->bpvf(), r, 0.03 * r) << "target " << r;
+  }
+  EncoderOptions o;
+  o.profile = GetParam();
+  o.two_pass = GetParam() == Profile::kPaper;
+  o.target_kg = 0.5;
+  std::vector<uint8_t> bytes;
+  auto result = encode_sample(o, &bytes);
+  ASSERT_TRUE(result.ok()) << result.status().message();
+  EXPECT_NEAR(decoded_kg(bytes), 0.5, 0.05 * 0.5);
+}
+
 INSTANTIATE_TEST_SUITE_P(Profiles, RateTarget, ::testing::Values(Profile::kDefault, Profile::kPaper),
                          [](const auto& p) { return p.param == Profile::kPaper ? "paper" : "default"; });
 
