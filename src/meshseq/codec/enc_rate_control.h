@@ -38,6 +38,14 @@ namespace meshseq::codec {
 class RateController {
  public:
   static constexpr int kMaxAttempts = 3;
+  // The last GOF takes what remains of the budget, so the file's rate
+  // depends on it alone: it may try up to kMaxAttemptsLast times, and so may
+  // a GOF whose best attempt still misses by more than kFarMiss (which would
+  // leave too little, or too much, to the GOFs after it: samba at 0.5 bpvf,
+  // the next-to-last GOF 29 % over after 3 attempts, left the last one
+  // nothing but its side information).
+  static constexpr int kMaxAttemptsLast = 8;
+  static constexpr double kFarMiss = 0.1;
 
   // Exactly one of target_bpvf and target_kg is set.
   RateController(const FileHeader& h, std::optional<double> target_bpvf, std::optional<double> target_kg,
@@ -47,8 +55,9 @@ class RateController {
   bool rate_mode() const { return target_bpvf_.has_value(); }
 
   // Everything written before the first GOF chunk (preamble, header,
-  // connectivity).
-  void start(uint64_t bytes_before_gofs);
+  // connectivity), and the bytes after the index known in advance (the
+  // optional 'M' chunk).
+  void start(uint64_t bytes_before_gofs, uint64_t extra_tail_bytes = 0);
 
   // First pass (two-pass only): one call per GOF, in order, then plan().
   // `at` is sampled on a grid of multipliers (kPlanSamples, kPlanStep apart).
