@@ -92,6 +92,25 @@ TEST(CodecCli, DamagedFilesAndBadOptions) {
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--gof", "30"}).exit_code, 2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--bpvf", "1", "--kg", "1"}).exit_code, 2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.pc2")}).exit_code, 2);
+  // Every failure is one line on stderr with a non-zero status, parse errors included.
+  const std::vector<std::vector<std::string>> bad = {
+      {},
+      {"bogus"},
+      {"encode"},
+      {"encode", "-i", in, "-o", dir.file("c.msq"), "--quality", "abc"},
+      {"decode", "-i", dir.file("none.msq"), "-o", dir.file("z.pc2")},
+      {"decode", "-i", dir.path().string(), "-o", dir.file("z.pc2")},
+      {"info", "-i", in + ".unknown"},
+      {"encode", "-i", dir.file("none.glb"), "-o", dir.file("c.msq")},
+  };
+  for (const auto& args : bad) {
+    auto r = run_meshseq(args);
+    std::string line;
+    for (const auto& a : args) line += a + " ";
+    EXPECT_NE(r.exit_code, 0) << line;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << line << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("meshseq: ", 0), 0u) << line << ": " << r.err;
+  }
 }
 
 TEST(CodecCli, DemoRunsTheMainJob) {

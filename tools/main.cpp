@@ -20,9 +20,15 @@ int main(int argc, char** argv) {
   add_view(app, action);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
   } catch (const CLI::ParseError& e) {
-    int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitUsage;
+    // One line, like every other failure ("meshseq: ... (see meshseq --help)").
+    return usage_error(e.what());
   }
   try {
     return action ? action() : kExitUsage;

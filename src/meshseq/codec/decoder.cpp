@@ -14,6 +14,13 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_file(const std::string& path,
 
 StatusOr<std::unique_ptr<Decoder>> Decoder::open(std::unique_ptr<ByteSource> source,
                                                  const DecoderLimits& limits) {
+  if (!source) return InvalidArgument("Decoder::open: no byte source");
+  const std::string name = source->name();
+  return no_throw(name, [&] { return open_unguarded(std::move(source), limits); });
+}
+
+StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteSource> source,
+                                                           const DecoderLimits& limits) {
   std::unique_ptr<Decoder> d(new Decoder());
   d->limits_ = limits;
   const ByteSource& src = *source;
@@ -154,6 +161,15 @@ Status Decoder::prepare_first_frame(uint32_t g) {
 }
 
 StatusOr<std::span<const float>> Decoder::decode_gof(uint32_t g) {
+  auto frames = no_throw(source_->name(), [&] { return decode_gof_unguarded(g); });
+  if (!frames.ok() && frames.status().code() == StatusCode::kOutOfMemory) {
+    // Nothing decoded so far is trusted after an allocation failed midway.
+    current_ = labels_for_ = first_frame_for_ = -1;
+  }
+  return frames;
+}
+
+StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
   if (g >= gof_count()) return InvalidArgument("{}: GOF {} of {}", source_->name(), g, gof_count());
   const size_t stride = info_.floats_per_frame();
   const GofLayout layout = gof_layout_for(header_, g);
@@ -197,6 +213,10 @@ Status Decoder::read_frame(uint32_t index, std::span<float> xyz) {
 }
 
 StatusOr<FileReport> Decoder::report() const {
+  return no_throw(source_->name(), [&] { return report_unguarded(); });
+}
+
+StatusOr<FileReport> Decoder::report_unguarded() const {
   FileReport r;
   r.header = header_;
   r.version = version_;

@@ -6,7 +6,9 @@
 // Safe for untrusted input: every count is checked against the documented
 // limits (DecoderLimits) and against the bytes that remain before anything
 // is allocated; every chunk's CRC is verified before it is parsed; every
-// failure is a Status naming the file and the byte offset or GOF.
+// failure is a Status naming the file and the byte offset or GOF. No
+// exception leaves it: memory that cannot be had within those limits is a
+// kOutOfMemory Status.
 #pragma once
 
 #include <memory>
@@ -58,6 +60,11 @@ class Decoder final : public FrameSource {
 
  private:
   Decoder() = default;
+  // The public functions run these through no_throw() (status.h).
+  static StatusOr<std::unique_ptr<Decoder>> open_unguarded(std::unique_ptr<ByteSource> source,
+                                                           const DecoderLimits& limits);
+  StatusOr<std::span<const float>> decode_gof_unguarded(uint32_t g);
+  StatusOr<FileReport> report_unguarded() const;
   StatusOr<std::vector<uint8_t>> read_gof_chunk(uint32_t g) const;
   Status prepare_labels(uint32_t g);
   Status prepare_first_frame(uint32_t g);

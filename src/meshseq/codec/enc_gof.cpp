@@ -167,7 +167,8 @@ void GofEncoder::bound_steps(GofPayload& g, const GofLayout& layout, const Carry
     double s = step;
     if (!(s >= lo)) s = lo;
     if (!(s <= std::numeric_limits<float>::max())) s = std::max(2.0 * peak, lo);
-    s = std::min(s, double{std::numeric_limits<float>::max()});
+    // The decoder's largest step (the subband is all zeros long before).
+    s = std::min(s, double{kMaxStep});
     step = s > 0.0 ? static_cast<float>(s) : 1.0f;
     if (static_cast<double>(step) < lo) step = std::nextafter(step, std::numeric_limits<float>::infinity());
   };

@@ -42,6 +42,31 @@ class PermutedSource final : public FrameSource {
   std::vector<float> buffer_;
 };
 
+// The source's frames, refused (LimitExceeded) when a coordinate is beyond
+// the codec's range, +-kMaxCoordinate (gof_coder.h).
+class RangeCheckedSource final : public FrameSource {
+ public:
+  explicit RangeCheckedSource(FrameSource& source) : source_(source) {}
+  const SequenceInfo& info() const override { return source_.info(); }
+  const Connectivity* connectivity() const override { return source_.connectivity(); }
+  Status read_frame(uint32_t index, std::span<float> xyz) override {
+    MESHSEQ_RETURN_IF_ERROR(source_.read_frame(index, xyz));
+    for (size_t i = 0; i < xyz.size(); ++i) {
+      if (!std::isfinite(xyz[i])) {
+        return InvalidArgument("frame {}: vertex {}: coordinate {} is not finite", index, i / 3, xyz[i]);
+      }
+      if (std::fabs(double{xyz[i]}) > kMaxCoordinate) {
+        return LimitExceeded("frame {}: vertex {}: coordinate {} is beyond the codec's range (+-2^64)",
+                             index, i / 3, xyz[i]);
+      }
+    }
+    return {};
+  }
+
+ private:
+  FrameSource& source_;
+};
+
 std::unique_ptr<FrameSource> make_permuted_source(FrameSource& source, std::vector<uint32_t> order) {
   return std::make_unique<PermutedSource>(source, std::move(order));
 }
@@ -182,10 +207,13 @@ Status validate_options(const EncoderOptions& o) {
   return {};
 }
 
-StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderOptions& options,
-                              FrameSink* reconstruction) {
+namespace {
+
+StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink& out,
+                                        const EncoderOptions& options, FrameSink* reconstruction) {
   const auto start = std::chrono::steady_clock::now();
   MESHSEQ_RETURN_IF_ERROR(validate_options(options));
+  RangeCheckedSource source(unchecked_source);
   const SequenceInfo& info = source.info();
   if (info.frame_count == 0 || info.vertex_count == 0) {
     return InvalidArgument("nothing to encode: {} frames x {} vertices", info.frame_count, info.vertex_count);
@@ -399,6 +427,13 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
   result.error = error.result();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+}  // namespace
+
+StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderOptions& options,
+                              FrameSink* reconstruction) {
+  return no_throw("encode", [&] { return encode_unguarded(source, out, options, reconstruction); });
 }
 
 StatusOr<EncodeResult> encode_file(FrameSource& source, const std::string& path, bool overwrite,

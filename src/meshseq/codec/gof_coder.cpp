@@ -129,7 +129,7 @@ bool read_stream(ByteReader& r, std::span<const uint8_t>* s) {
   return r.read_varint(&n) && n <= r.remaining() && r.read_span(static_cast<size_t>(n), s);
 }
 
-bool valid_step(float s) { return std::isfinite(s) && s > 0.0f; }
+bool valid_step(float s) { return std::isfinite(s) && s > 0.0f && s <= kMaxStep; }
 
 }  // namespace
 
@@ -312,18 +312,20 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
     }
   }
   for (float s : g.steps.lf) {
-    if (!valid_step(s)) return Corrupt("GOF LF step {} is not a positive number", s);
+    if (!valid_step(s)) return Corrupt("GOF LF step {} is not a positive number up to 2^80", s);
   }
   for (const auto& level : g.steps.hf) {
     for (float s : level) {
-      if (!valid_step(s)) return Corrupt("GOF HF step {} is not a positive number", s);
+      if (!valid_step(s)) return Corrupt("GOF HF step {} is not a positive number up to 2^80", s);
     }
   }
   if (!r.read_le(&mode) || !r.read_le(&g.displacements.step)) return Corrupt("GOF cluster mode truncated");
   if (mode > 2) return Corrupt("GOF cluster mode {}", mode);
   g.cluster_mode = static_cast<ClusterMode>(mode);
-  if (!std::isfinite(g.displacements.step) || g.displacements.step < 0.0f) {
-    return Corrupt("GOF displacement step {}", g.displacements.step);
+  if (!std::isfinite(g.displacements.step) || g.displacements.step < 0.0f ||
+      g.displacements.step > kMaxStep) {
+    return Corrupt("GOF displacement step {} is not 0 or a positive number up to 2^80",
+                   g.displacements.step);
   }
   const uint32_t clusters = g.cluster_mode == ClusterMode::kSingle ? 1 : header.clusters;
   if (g.cluster_mode == ClusterMode::kPrevious && depth == DecodeDepth::kAll &&

@@ -89,6 +89,18 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
 // needs the chunks before).
 bool lf_refers_to_first_frame(const FileHeader& header);
 
+// The largest quantizer or displacement step a chunk may hold (docs/FORMAT.md,
+// "Decoder limits"). Quantized values are within +-2^28 steps and the
+// synthesis of at most 10 lifting levels plus the displacement vectors
+// multiplies magnitudes by less than 2^8: every reconstructed coordinate
+// stays below 2^116, so a decoded frame is finite whatever the file says.
+inline constexpr float kMaxStep = 0x1p80f;
+// The coordinates the encoder takes (LimitExceeded beyond). Every subband of
+// such input stays below 2^68 in magnitude, so a step of kMaxStep already
+// quantizes it to zeros: the encoder clamps larger steps (an unreachable rate
+// target) to kMaxStep without changing a value.
+inline constexpr double kMaxCoordinate = 0x1p64;
+
 // log2 of the units per step of the quantized values (0 paper, 4 default).
 int value_shift(const FileHeader& header);
 // A quantized value as a coordinate: float(q) * (step * 2^-shift).

@@ -8,6 +8,7 @@
 
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
+#include "meshseq/codec/gof_coder.h"
 #include "meshseq/codec/spatial_coder.h"
 #include "meshseq/testing/testing.h"
 
@@ -89,16 +90,16 @@ TEST(Robustness, SpatialResidualsBeyond2To20RoundTrip) {
   EXPECT_LT(max_error(s, out), 4 * 1.5 * std::exp2(-14.0));
 }
 
-// Every step of a file is a positive number.
+// Every step of a file is a positive number the decoder accepts (<= 2^80).
 void expect_valid_steps(const std::vector<uint8_t>& bytes) {
   auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
   ASSERT_TRUE(d.ok()) << d.status().message();
   auto r = (*d)->report();
   ASSERT_TRUE(r.ok()) << r.status().message();
   for (const auto& g : r->gofs) {
-    for (float s : g.steps.lf) EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
+    for (float s : g.steps.lf) EXPECT_TRUE(std::isfinite(s) && s > 0 && s <= kMaxStep) << s;
     for (const auto& level : g.steps.hf) {
-      for (float s : level) EXPECT_TRUE(std::isfinite(s) && s > 0) << s;
+      for (float s : level) EXPECT_TRUE(std::isfinite(s) && s > 0 && s <= kMaxStep) << s;
     }
   }
 }
@@ -227,6 +228,111 @@ TEST(Robustness, DisplacementsStayWithinTheDecodersRange) {
     o.quality = 12;
     EXPECT_LT(max_error(s, round_trip(s, o)), 0.01) << "profile " << int(p);
   }
+}
+
+// fuzz/regressions/msq_decoder/step-near-float-max: the decoder took any
+// finite positive step, so a crafted chunk with a step near FLT_MAX decoded
+// to infinite coordinates. Steps are now at most kMaxStep (2^80), which keeps
+// every reconstructed coordinate finite, and the encoder refuses coordinates
+// beyond +-2^64 (kMaxCoordinate), for which it never needs a larger step.
+TEST(Robustness, CoordinatesBeyondTheCodecsRangeAreRefused) {
+  Sequence s = testing::make_wave_sequence(5, 4, 9);
+  s.positions[3 * 7 + 1] = 3.0e19f;  // frame 0, vertex 7, y
+  auto src = make_memory_source(s);
+  std::vector<uint8_t> bytes;
+  auto r = encode_memory(*src, &bytes, EncoderOptions{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kLimitExceeded);
+  EXPECT_NE(r.status().message().find("vertex 7"), std::string::npos) << r.status().message();
+
+  // Just inside: a mesh 2^63 from the origin codes (coarsely) and decodes finite.
+  Sequence far = testing::make_wave_sequence(5, 4, 9);
+  for (size_t i = 0; i < far.positions.size(); i += 3) far.positions[i] += 0x1p63f;
+  EncoderOptions o;
+  o.gof = 4;
+  o.levels = 2;
+  const std::vector<uint8_t> far_bytes = encode_bytes(far, o);
+  expect_valid_steps(far_bytes);
+  const std::vector<float> out = round_trip(far, o);
+  ASSERT_EQ(out.size(), far.positions.size());
+  for (float x : out) ASSERT_TRUE(std::isfinite(x));
+}
+
+// No exception leaves the API: an allocation that fails inside the library
+// (here sources that throw std::bad_alloc once `fail_after` reads have
+// passed, as a failed allocation in them would) comes back as kOutOfMemory,
+// and a decoder stays usable after one.
+class FlakyByteSource final : public ByteSource {
+ public:
+  FlakyByteSource(std::vector<uint8_t> bytes, int fail_after) : bytes_(std::move(bytes)), left_(fail_after) {}
+  uint64_t size() const override { return bytes_.size(); }
+  Status read_at(uint64_t offset, std::span<uint8_t> dst) const override {
+    if (left_-- == 0) throw std::bad_alloc();
+    return MemoryByteSource(bytes_, name_).read_at(offset, dst);
+  }
+  const std::string& name() const override { return name_; }
+
+ private:
+  std::vector<uint8_t> bytes_;
+  mutable int left_;
+  std::string name_ = "flaky.msq";
+};
+
+class FlakyFrameSource final : public FrameSource {
+ public:
+  FlakyFrameSource(const Sequence& s, uint32_t fail_at) : inner_(make_memory_source(s)), fail_at_(fail_at) {}
+  const SequenceInfo& info() const override { return inner_->info(); }
+  const Connectivity* connectivity() const override { return inner_->connectivity(); }
+  Status read_frame(uint32_t index, std::span<float> xyz) override {
+    if (index == fail_at_) throw std::bad_alloc();
+    return inner_->read_frame(index, xyz);
+  }
+
+ private:
+  std::unique_ptr<FrameSource> inner_;
+  uint32_t fail_at_;
+};
+
+TEST(Robustness, FailedAllocationsAreStatusesNotExceptions) {
+  Sequence s = testing::make_wave_sequence(9, 4, 9);
+  EncoderOptions o;
+  o.gof = 4;
+  o.levels = 2;
+  const std::vector<uint8_t> bytes = encode_bytes(s, o);
+  // Open fails at its first read, and at its third.
+  for (int fail_after : {0, 2}) {
+    auto d = Decoder::open(std::make_unique<FlakyByteSource>(bytes, fail_after));
+    ASSERT_FALSE(d.ok());
+    EXPECT_EQ(d.status().code(), StatusCode::kOutOfMemory);
+    EXPECT_EQ(d.status().message(), "flaky.msq: out of memory");
+  }
+  // Opens, then the first GOF's chunk read fails; the next read succeeds and
+  // gives the same frames as a fresh decoder.
+  int reads_to_open = 0;
+  for (;; ++reads_to_open) {
+    if (Decoder::open(std::make_unique<FlakyByteSource>(bytes, reads_to_open)).ok()) break;
+  }
+  auto d = Decoder::open(std::make_unique<FlakyByteSource>(bytes, reads_to_open));
+  ASSERT_TRUE(d.ok());
+  std::vector<float> frame(s.info.floats_per_frame());
+  Status st = (*d)->read_frame(5, frame);
+  EXPECT_EQ(st.code(), StatusCode::kOutOfMemory) << st.message();
+  ASSERT_TRUE((*d)->read_frame(5, frame).ok());
+  auto fresh = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  ASSERT_TRUE(fresh.ok());
+  std::vector<float> expected(s.info.floats_per_frame());
+  ASSERT_TRUE((*fresh)->read_frame(5, expected).ok());
+  EXPECT_EQ(frame, expected);
+
+  // The encoder, copy_frames and read_all.
+  FlakyFrameSource flaky(s, 6);
+  std::vector<uint8_t> out;
+  auto e = encode_memory(flaky, &out, o);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.status().code(), StatusCode::kOutOfMemory);
+  CollectSink sink;
+  EXPECT_EQ(copy_frames(flaky, sink).code(), StatusCode::kOutOfMemory);
+  EXPECT_EQ(read_all(flaky).status().code(), StatusCode::kOutOfMemory);
 }
 
 }  // namespace

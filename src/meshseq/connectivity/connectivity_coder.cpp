@@ -6,8 +6,10 @@
 
 namespace meshseq::connectivity {
 
-StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                         const DecodeLimits& limits) {
+namespace {
+
+StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vertex_count,
+                                   const DecodeLimits& limits) {
   if (bytes.empty()) return Truncated("connectivity: empty");
   if (vertex_count > limits.max_vertices) {
     return LimitExceeded("connectivity: {} vertices exceed the decoder limit of {}", vertex_count,
@@ -25,6 +27,13 @@ StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
     default:
       return Unsupported("connectivity: unknown method {}", bytes[0]);
   }
+}
+
+}  // namespace
+
+StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
+                         const DecodeLimits& limits) {
+  return no_throw("connectivity", [&] { return decode_unguarded(bytes, vertex_count, limits); });
 }
 
 }  // namespace meshseq::connectivity

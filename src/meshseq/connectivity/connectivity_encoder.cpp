@@ -16,9 +16,7 @@ Encoded encode_with_index_delta(const Connectivity& connectivity) {
   return out;
 }
 
-}  // namespace
-
-StatusOr<Encoded> encode(const Connectivity& connectivity, const EncodeOptions& options) {
+StatusOr<Encoded> encode_unguarded(const Connectivity& connectivity, const EncodeOptions& options) {
   MESHSEQ_RETURN_IF_ERROR(validate_connectivity(connectivity));
   switch (options.method) {
     case Method::kIndexDelta:
@@ -34,6 +32,12 @@ StatusOr<Encoded> encode(const Connectivity& connectivity, const EncodeOptions& 
     }
   }
   return InvalidArgument("connectivity: unknown method {}", static_cast<int>(options.method));
+}
+
+}  // namespace
+
+StatusOr<Encoded> encode(const Connectivity& connectivity, const EncodeOptions& options) {
+  return no_throw("connectivity", [&] { return encode_unguarded(connectivity, options); });
 }
 
 }  // namespace meshseq::connectivity

@@ -78,9 +78,11 @@ StatusOr<std::vector<uint8_t>> read_file(const std::string& path, uint64_t max_b
     return LimitExceeded("{}: file of {} bytes is larger than the limit of {}", path, f.size(),
                          max_bytes);
   }
-  std::vector<uint8_t> bytes(static_cast<size_t>(f.size()));
-  MESHSEQ_RETURN_IF_ERROR(f.read_at(0, bytes));
-  return bytes;
+  return no_throw(path, [&]() -> StatusOr<std::vector<uint8_t>> {
+    std::vector<uint8_t> bytes(static_cast<size_t>(f.size()));
+    MESHSEQ_RETURN_IF_ERROR(f.read_at(0, bytes));
+    return bytes;
+  });
 }
 
 bool path_exists(const std::string& path) {

@@ -70,31 +70,35 @@ std::unique_ptr<FrameSource> make_memory_source(const Sequence& sequence) {
 }
 
 StatusOr<Sequence> read_all(FrameSource& source) {
-  Sequence s;
-  s.info = source.info();
-  if (const Connectivity* c = source.connectivity()) {
-    s.connectivity = *c;
-  } else {
-    s.has_connectivity = false;
-    s.connectivity.vertex_count = s.info.vertex_count;
-  }
-  const size_t per_frame = s.info.floats_per_frame();
-  // Sources have checked their counts against their file sizes, so this
-  // allocation is bounded by the input.
-  s.positions.resize(per_frame * s.info.frame_count);
-  for (uint32_t k = 0; k < s.info.frame_count; ++k) {
-    MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, s.frame(k)));
-  }
-  return s;
+  return no_throw("read_all", [&]() -> StatusOr<Sequence> {
+    Sequence s;
+    s.info = source.info();
+    if (const Connectivity* c = source.connectivity()) {
+      s.connectivity = *c;
+    } else {
+      s.has_connectivity = false;
+      s.connectivity.vertex_count = s.info.vertex_count;
+    }
+    const size_t per_frame = s.info.floats_per_frame();
+    // Sources have checked their counts against their file sizes, so this
+    // allocation is bounded by the input.
+    s.positions.resize(per_frame * s.info.frame_count);
+    for (uint32_t k = 0; k < s.info.frame_count; ++k) {
+      MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, s.frame(k)));
+    }
+    return s;
+  });
 }
 
 Status copy_frames(FrameSource& source, FrameSink& sink) {
-  std::vector<float> frame(source.info().floats_per_frame());
-  for (uint32_t k = 0; k < source.info().frame_count; ++k) {
-    MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, frame));
-    MESHSEQ_RETURN_IF_ERROR(sink.write_frame(frame));
-  }
-  return sink.finish();
+  return no_throw("copy_frames", [&]() -> Status {
+    std::vector<float> frame(source.info().floats_per_frame());
+    for (uint32_t k = 0; k < source.info().frame_count; ++k) {
+      MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, frame));
+      MESHSEQ_RETURN_IF_ERROR(sink.write_frame(frame));
+    }
+    return sink.finish();
+  });
 }
 
 }  // namespace meshseq

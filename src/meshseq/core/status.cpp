@@ -11,6 +11,7 @@ const char* status_code_name(StatusCode code) {
     case StatusCode::kTruncated: return "truncated";
     case StatusCode::kUnsupported: return "unsupported";
     case StatusCode::kLimitExceeded: return "limit exceeded";
+    case StatusCode::kOutOfMemory: return "out of memory";
     case StatusCode::kInternal: return "internal error";
   }
   return "unknown";

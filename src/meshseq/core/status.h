@@ -9,6 +9,7 @@
 
 #include <cassert>
 #include <new>
+#include <stdexcept>
 #include <optional>
 #include <string>
 #include <utility>
@@ -25,6 +26,7 @@ enum class StatusCode {
   kTruncated,        // the input ends early
   kUnsupported,      // valid but not handled (version, feature)
   kLimitExceeded,    // valid but beyond a documented decoder limit
+  kOutOfMemory,      // within the limits, but memory could not be had
   kInternal,         // a bug in meshseq
 };
 
@@ -103,6 +105,24 @@ class [[nodiscard]] StatusOr {
   Status status_;
   std::optional<T> value_;
 };
+
+// The library's API boundary: runs `body` (returning Status or StatusOr<T>)
+// and turns an allocation that failed into a kOutOfMemory Status naming
+// `what` (std::bad_alloc, or std::length_error for a size no container
+// holds). Every count is checked against the documented limits and the input
+// size before it is allocated, but what those allow may still be more than
+// the machine has; so the public functions run their work through this, and
+// no exception leaves the library.
+template <typename F>
+auto no_throw(std::string_view what, F&& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return Status(StatusCode::kOutOfMemory, fmt::format("{}: out of memory", what));
+  } catch (const std::length_error&) {
+    return Status(StatusCode::kOutOfMemory, fmt::format("{}: out of memory (size beyond a container's)", what));
+  }
+}
 
 #define MESHSEQ_CONCAT_INNER(a, b) a##b
 #define MESHSEQ_CONCAT(a, b) MESHSEQ_CONCAT_INNER(a, b)

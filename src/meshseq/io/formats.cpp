@@ -81,7 +81,8 @@ namespace {
 // once rather than in each reader.
 class CheckedSource final : public FrameSource {
  public:
-  explicit CheckedSource(std::unique_ptr<FormatSource> inner) : inner_(std::move(inner)) {}
+  CheckedSource(std::unique_ptr<FormatSource> inner, std::string name)
+      : inner_(std::move(inner)), name_(std::move(name)) {}
 
   const SequenceInfo& info() const override { return inner_->info(); }
   const Connectivity* connectivity() const override { return inner_->connectivity(); }
@@ -96,7 +97,7 @@ class CheckedSource final : public FrameSource {
       return InvalidArgument("{}: frame buffer of {} floats, need {}",
                              inner_->frame_location(index), xyz.size(), info.floats_per_frame());
     }
-    MESHSEQ_RETURN_IF_ERROR(inner_->read_frame(index, xyz));
+    MESHSEQ_RETURN_IF_ERROR(no_throw(name_, [&] { return inner_->read_frame(index, xyz); }));
     for (size_t i = 0; i < xyz.size(); ++i) {
       if (!std::isfinite(xyz[i])) {
         return Corrupt("{}: vertex {}: {} is {}", inner_->frame_location(index), i / 3,
@@ -108,6 +109,25 @@ class CheckedSource final : public FrameSource {
 
  private:
   std::unique_ptr<FormatSource> inner_;
+  std::string name_;
+};
+
+// Every sink open_sink() returns: no exception from a writer (the glTF
+// writers keep every frame in memory) leaves write_frame() or finish().
+class GuardedSink final : public FrameSink {
+ public:
+  GuardedSink(std::unique_ptr<FrameSink> inner, std::string path)
+      : inner_(std::move(inner)), path_(std::move(path)) {}
+  Status write_frame(std::span<const float> xyz) override {
+    return no_throw(path_, [&] { return inner_->write_frame(xyz); });
+  }
+  Status finish() override {
+    return no_throw(path_, [&] { return inner_->finish(); });
+  }
+
+ private:
+  std::unique_ptr<FrameSink> inner_;
+  std::string path_;
 };
 
 }  // namespace
@@ -124,7 +144,7 @@ StatusOr<std::unique_ptr<FrameSource>> make_checked_source(std::unique_ptr<Forma
     }
     MESHSEQ_RETURN_IF_ERROR(validate_connectivity(*c).context(name));
   }
-  return std::unique_ptr<FrameSource>(std::make_unique<CheckedSource>(std::move(inner)));
+  return std::unique_ptr<FrameSource>(std::make_unique<CheckedSource>(std::move(inner), name));
 }
 
 }  // namespace internal
@@ -173,7 +193,9 @@ StatusOr<Format> format_from_path(const std::string& path) {
       path);
 }
 
-StatusOr<OpenedSource> open_source_described(const std::string& path,
+namespace {
+
+StatusOr<OpenedSource> open_source_unguarded(const std::string& path,
                                              const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(Format format, format_from_path(path));
   const bool cache = format == Format::kPc2 || format == Format::kMdd;
@@ -217,15 +239,10 @@ StatusOr<OpenedSource> open_source_described(const std::string& path,
   return opened;
 }
 
-StatusOr<std::unique_ptr<FrameSource>> open_source(const std::string& path,
-                                                   const SourceOptions& options) {
-  MESHSEQ_ASSIGN_OR_RETURN(OpenedSource opened, open_source_described(path, options));
-  return std::move(opened.source);
-}
-
-StatusOr<std::unique_ptr<FrameSink>> open_sink(const std::string& path, const SequenceInfo& info,
-                                               const Connectivity* connectivity,
-                                               const SinkOptions& options) {
+StatusOr<std::unique_ptr<FrameSink>> open_sink_unguarded(const std::string& path,
+                                                         const SequenceInfo& info,
+                                                         const Connectivity* connectivity,
+                                                         const SinkOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(Format format, format_from_path(path));
   if (info.frame_count == 0 || info.vertex_count == 0) {
     return InvalidArgument("{}: nothing to write: {} frames of {} vertices", path, info.frame_count,
@@ -251,6 +268,29 @@ StatusOr<std::unique_ptr<FrameSink>> open_sink(const std::string& path, const Se
       return internal::msq_sink_refused(path);
   }
   return Internal("{}: unhandled format", path);
+}
+
+}  // namespace
+
+StatusOr<OpenedSource> open_source_described(const std::string& path,
+                                             const SourceOptions& options) {
+  return no_throw(path, [&] { return open_source_unguarded(path, options); });
+}
+
+StatusOr<std::unique_ptr<FrameSource>> open_source(const std::string& path,
+                                                   const SourceOptions& options) {
+  MESHSEQ_ASSIGN_OR_RETURN(OpenedSource opened, open_source_described(path, options));
+  return std::move(opened.source);
+}
+
+StatusOr<std::unique_ptr<FrameSink>> open_sink(const std::string& path, const SequenceInfo& info,
+                                               const Connectivity* connectivity,
+                                               const SinkOptions& options) {
+  return no_throw(path, [&]() -> StatusOr<std::unique_ptr<FrameSink>> {
+    MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<FrameSink> sink,
+                             open_sink_unguarded(path, info, connectivity, options));
+    return std::unique_ptr<FrameSink>(std::make_unique<internal::GuardedSink>(std::move(sink), path));
+  });
 }
 
 Status check_sink_path(const std::string& path, const SinkOptions& options) {

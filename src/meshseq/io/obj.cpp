@@ -170,7 +170,7 @@ Status parse_obj(std::string_view text, std::string_view name, ObjMesh* mesh) {
   mesh->positions.clear();
   mesh->triangles.clear();
   mesh->polygons_triangulated = 0;
-  return ObjParser(name, mesh).parse(text);
+  return no_throw(name, [&] { return ObjParser(name, mesh).parse(text); });
 }
 
 Status read_obj_file(const std::string& path, ObjMesh* mesh) {

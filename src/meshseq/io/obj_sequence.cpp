@@ -330,7 +330,7 @@ class ObjSequenceSink final : public FrameSink {
     }
     if (!plan_.overwrite) {
       for (const std::string& p : plan_.final_paths) {
-        if (fs::exists(p)) return InvalidArgument("{}: output exists (use -y to overwrite)", p);
+        if (path_exists(p)) return InvalidArgument("{}: output exists (use -y to overwrite)", p);
       }
     }
     for (const std::string& p : plan_.final_paths) {
@@ -357,9 +357,11 @@ class ObjSequenceSink final : public FrameSink {
     if (plan_.kind == Kind::kExistingFolder) {
       std::set<std::string> mine(plan_.final_paths.begin(), plan_.final_paths.end());
       std::vector<fs::path> stale;
-      for (const auto& e : fs::directory_iterator(plan_.target, ec)) {
-        if (has_obj_extension(e.path()) && !mine.count(e.path().string())) {
-          stale.push_back(e.path());
+      // increment(ec), not ++: a folder that changes under us must not throw.
+      for (fs::directory_iterator it(plan_.target, ec); !ec && it != fs::directory_iterator();
+           it.increment(ec)) {
+        if (has_obj_extension(it->path()) && !mine.count(it->path().string())) {
+          stale.push_back(it->path());
         }
       }
       for (const auto& p : stale) fs::remove(p, ec);
@@ -400,10 +402,10 @@ Status refuse_existing_folder(const std::string& dir, bool overwrite) {
     return InvalidArgument("{}: exists and is not a folder", dir);
   }
   if (overwrite) return {};
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    if (has_obj_extension(e.path())) {
+  for (fs::directory_iterator it(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+    if (has_obj_extension(it->path())) {
       return InvalidArgument("{}: output exists: the folder holds {} (use -y to overwrite)", dir,
-                             e.path().filename().string());
+                             it->path().filename().string());
     }
   }
   return {};

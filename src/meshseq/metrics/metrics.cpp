@@ -67,7 +67,9 @@ ErrorMetrics ErrorAccumulator::result() const {
   return m;
 }
 
-StatusOr<ErrorMetrics> compare_sequences(FrameSource& reference, FrameSource& test) {
+namespace {
+
+StatusOr<ErrorMetrics> compare_unguarded(FrameSource& reference, FrameSource& test) {
   const SequenceInfo& a = reference.info();
   const SequenceInfo& b = test.info();
   if (a.frame_count != b.frame_count || a.vertex_count != b.vertex_count) {
@@ -83,6 +85,12 @@ StatusOr<ErrorMetrics> compare_sequences(FrameSource& reference, FrameSource& te
     acc.add_frame(r, t);
   }
   return acc.result();
+}
+
+}  // namespace
+
+StatusOr<ErrorMetrics> compare_sequences(FrameSource& reference, FrameSource& test) {
+  return no_throw("compare", [&] { return compare_unguarded(reference, test); });
 }
 
 }  // namespace meshseq
