@@ -5,6 +5,8 @@
 # RD benchmark (bench/rd): Eigen (the PCA baseline), python3 (its driver), GNU
 # time (peak memory). gltfpack comes from npm when node and npm are present
 # (optional: the benchmark says so when they are not).
+# Fuzzing and the sanitizer suite (scripts/fuzz.sh, docs/ROBUSTNESS.md): clang
+# and its runtime libraries (libFuzzer, ASan, UBSan).
 # Web viewer: emscripten (the WASM decoder; Debian's 3.1.6, uses the
 # machine's Node.js), chromium (the browser test); then `npm ci` in web/
 # (three.js, playwright-core, pinned by web/package-lock.json) when npm is
@@ -30,6 +32,7 @@ packages=(
   xz-utils zstd gnuplot-nox time
   libeigen3-dev python3
   emscripten chromium
+  clang libclang-rt-dev
 )
 # npm for web/: the machine's Node.js may bring its own (NodeSource's nodejs
 # includes npm, and Debian's npm package would conflict with it).

@@ -1,35 +1,41 @@
 #!/usr/bin/env bash
 # Builds and runs the libFuzzer targets of fuzz/ (clang, ASan + UBSan).
 #
-#   scripts/fuzz.sh [--smoke] [--time SECONDS] [--jobs N] [TARGET...]
+#   scripts/fuzz.sh [--smoke] [--build-only] [--time SECONDS] [--jobs N] [TARGET...]
 #
 # Without --smoke: each target (all of them by default) fuzzes for --time
 # seconds (default 600) in fuzz/corpus-work/TARGET (git-ignored; seeded from
 # fuzz/corpus/TARGET and fuzz/regressions/TARGET), saving crashing inputs to
 # fuzz/corpus-work/artifacts/TARGET/. --jobs N runs N targets at once
-# (default 1; the machine is shared: every fuzzer runs under nice -n 10).
+# (default 1; the machine is shared: every fuzzer runs under nice -n 19).
 #
 # --smoke (what scripts/test.sh runs): each target over its committed corpus
 # and regressions, then mutating for --time seconds (default 5), writing
 # nothing into the tree.
 #
 # Prints a table: target, executions, wall seconds, exec/s, new units, peak
-# RSS, result. Exits 1 if any target found a crash. Build: build-fuzz/
+# RSS, result, then "fuzz: N passed, M failed". Exits 1 if any target found
+# a crash. Build: build-fuzz/
 # (MESHSEQ_FUZZ_BUILD_DIR), RelWithDebInfo with assertions on (NDEBUG off,
-# _GLIBCXX_ASSERTIONS).
+# _GLIBCXX_ASSERTIONS). With MESHSEQ_FUZZ_WITH_TESTS=1 that build also holds
+# the tool and the test suite (built with the same sanitizers: scripts/test.sh
+# runs the suite there, then the smoke run, from one build); --build-only
+# builds and stops.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 smoke=0
+build_only=0
 seconds=""
 jobs=1
 targets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --smoke) smoke=1 ;;
+    --build-only) build_only=1 ;;
     --time) seconds=$2; shift ;;
     --jobs) jobs=$2; shift ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1") ;;
   esac
@@ -44,10 +50,18 @@ if ! command -v clang++ >/dev/null; then
   exit 1
 fi
 build=${MESHSEQ_FUZZ_BUILD_DIR:-build-fuzz}
+with_tests=OFF
+[ "${MESHSEQ_FUZZ_WITH_TESTS:-0}" = 1 ] && with_tests=ON
 cmake -S . -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g -D_GLIBCXX_ASSERTIONS" \
-  -DMESHSEQ_FUZZ=ON -DMESHSEQ_BUILD_TESTS=OFF -DMESHSEQ_BUILD_BENCH=OFF -DMESHSEQ_BUILD_TOOLS=OFF >/dev/null
-nice -n 10 cmake --build "$build" -j 2 --target $(printf 'fuzz_%s ' "${targets[@]}") >/dev/null
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g -D_GLIBCXX_ASSERTIONS" -DMESHSEQ_FUZZ=ON \
+  -DMESHSEQ_BUILD_TESTS=$with_tests -DMESHSEQ_BUILD_TOOLS=$with_tests -DMESHSEQ_BUILD_BENCH=OFF \
+  -DMESHSEQ_BUILD_WASM=OFF >/dev/null
+if [ $with_tests = ON ]; then
+  nice -n 19 cmake --build "$build" -j "$(nproc)"
+else
+  nice -n 19 cmake --build "$build" -j 2 --target $(printf 'fuzz_%s ' "${targets[@]}") >/dev/null
+fi
+[ $build_only = 0 ] || exit 0
 
 # Per target: the largest single allocation a correct run can make (the
 # decoder targets use DecoderLimits scaled down, see msq_decoder_target.cpp;
@@ -90,7 +104,7 @@ run_one() {
   fi
   for d in fuzz/corpus/$t fuzz/regressions/$t; do [ -d "$d" ] && dirs+=("$d"); done
   local start=$SECONDS status=0
-  nice -n 10 "$build/fuzz/fuzz_$t" "${args[@]}" "${dirs[@]}" >"$log" 2>&1 || status=$?
+  nice -n 19 "$build/fuzz/fuzz_$t" "${args[@]}" "${dirs[@]}" >"$log" 2>&1 || status=$?
   echo "$status $((SECONDS - start))" >"$logs/$t.result"
 }
 
@@ -123,4 +137,12 @@ for t in "${targets[@]}"; do
     cp "$log" "$work/artifacts/$t/last.log"
   fi
 done
+# The plain closing line test runners end with (a target passes when it ran
+# its inputs and found nothing).
+bad=0
+for t in "${targets[@]}"; do
+  read -r status _ <"$logs/$t.result"
+  [ "$status" = 0 ] || bad=$((bad + 1))
+done
+echo "fuzz: $(( ${#targets[@]} - bad )) passed, $bad failed"
 exit $failed

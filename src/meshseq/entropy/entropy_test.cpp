@@ -59,7 +59,6 @@ TEST(RangeCoder, RawBitsAndModelsInterleave) {
 
 TEST(RangeCoder, TruncatedStreamIsReportedNotOverread) {
   RangeEncoder enc;
-  BitModel m;
   for (int i = 0; i < 1000; ++i) enc.encode_raw(static_cast<uint32_t>(i), 10);
   auto bytes = enc.finish();
   bytes.resize(bytes.size() / 2);
