@@ -77,91 +77,96 @@ std::unique_ptr<FrameSource> make_memory_source(const Sequence& sequence) {
 }
 
 StatusOr<Sequence> read_all(FrameSource& source) {
-  Sequence s;
-  s.info = source.info();
-  if (const Connectivity* c = source.connectivity()) {
-    s.connectivity = *c;
-  } else {
-    s.has_connectivity = false;
-    s.connectivity.vertex_count = s.info.vertex_count;
-  }
-  const size_t per_frame = s.info.floats_per_frame();
-  // Sources have checked their counts against their file sizes, so this
-  // allocation is bounded by the input.
-  s.positions.resize(per_frame * s.info.frame_count);
-  for (uint32_t k = 0; k < s.info.frame_count; ++k) {
-    MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, s.frame(k)));
-  }
-  return s;
+  return no_throw("read_all", [&]() -> StatusOr<Sequence> {
+    Sequence s;
+    s.info = source.info();
+    if (const Connectivity* c = source.connectivity()) {
+      s.connectivity = *c;
+    } else {
+      s.has_connectivity = false;
+      s.connectivity.vertex_count = s.info.vertex_count;
+    }
+    const size_t per_frame = s.info.floats_per_frame();
+    // Sources have checked their counts against their file sizes, so this
+    // allocation is bounded by the input.
+    s.positions.resize(per_frame * s.info.frame_count);
+    for (uint32_t k = 0; k < s.info.frame_count; ++k) {
+      MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, s.frame(k)));
+    }
+    return s;
+  });
 }
 
 Status copy_frames(FrameSource& source, FrameSink& sink) {
+  return no_throw("copy_frames", [&]() -> Status {
 #if !defined(__EMSCRIPTEN__)
-  // With a second core, frames are read (decoded) on one thread and written
-  // on this one, through a ring of at most 64 frames or 32 MB, so memory
-  // stays independent of the sequence's length.
-  const uint32_t count = source.info().frame_count;
-  const size_t stride = source.info().floats_per_frame();
-  if (count > 1 && stride > 0 && std::thread::hardware_concurrency() > 1) {
-    const size_t slots = std::clamp<size_t>((size_t{32} << 20) / (stride * sizeof(float)), 2, 64);
-    std::vector<std::vector<float>> ring(slots, std::vector<float>(stride));
-    std::mutex mutex;
-    std::condition_variable changed;
-    uint32_t produced = 0, consumed = 0;
-    bool stop = false;
-    Status read_status;
-    auto produce = [&] {
-      for (uint32_t k = 0; k < count; ++k) {
-        {
-          std::unique_lock lock(mutex);
-          changed.wait(lock, [&] { return stop || produced - consumed < slots; });
+    // With a second core, frames are read (decoded) on one thread and written
+    // on this one, through a ring of at most 64 frames or 32 MB, so memory
+    // stays independent of the sequence's length.
+    const uint32_t count = source.info().frame_count;
+    const size_t stride = source.info().floats_per_frame();
+    if (count > 1 && stride > 0 && std::thread::hardware_concurrency() > 1) {
+      const size_t slots = std::clamp<size_t>((size_t{32} << 20) / (stride * sizeof(float)), 2, 64);
+      std::vector<std::vector<float>> ring(slots, std::vector<float>(stride));
+      std::mutex mutex;
+      std::condition_variable changed;
+      uint32_t produced = 0, consumed = 0;
+      bool stop = false;
+      Status read_status;
+      auto produce = [&] {
+        for (uint32_t k = 0; k < count; ++k) {
+          {
+            std::unique_lock lock(mutex);
+            changed.wait(lock, [&] { return stop || produced - consumed < slots; });
+            if (stop) return;
+          }
+          // An exception may not leave the thread: no_throw turns it into a status.
+          Status s = no_throw("copy_frames", [&] { return source.read_frame(k, ring[k % slots]); });
+          std::lock_guard lock(mutex);
+          if (!s.ok()) {
+            read_status = std::move(s);
+            stop = true;
+          } else {
+            ++produced;
+          }
+          changed.notify_all();
           if (stop) return;
         }
-        Status s = source.read_frame(k, ring[k % slots]);
-        std::lock_guard lock(mutex);
-        if (!s.ok()) {
-          read_status = std::move(s);
-          stop = true;
-        } else {
-          ++produced;
-        }
-        changed.notify_all();
-        if (stop) return;
+      };
+      std::optional<std::thread> producer;
+      try {
+        producer.emplace(produce);
+      } catch (...) {
+        // No thread to be had: copy in turn below.
       }
-    };
-    std::optional<std::thread> producer;
-    try {
-      producer.emplace(produce);
-    } catch (...) {
-      // No thread to be had: copy in turn below.
-    }
-    if (producer) {
-      Status write_status;
-      for (uint32_t k = 0; k < count && write_status.ok(); ++k) {
-        {
-          std::unique_lock lock(mutex);
-          changed.wait(lock, [&] { return stop || produced > k; });
-          if (produced <= k) break;  // the reader failed
+      if (producer) {
+        Status write_status;
+        for (uint32_t k = 0; k < count && write_status.ok(); ++k) {
+          {
+            std::unique_lock lock(mutex);
+            changed.wait(lock, [&] { return stop || produced > k; });
+            if (produced <= k) break;  // the reader failed
+          }
+          write_status = no_throw("copy_frames", [&] { return sink.write_frame(ring[k % slots]); });
+          std::lock_guard lock(mutex);
+          ++consumed;
+          if (!write_status.ok()) stop = true;
+          changed.notify_all();
         }
-        write_status = sink.write_frame(ring[k % slots]);
-        std::lock_guard lock(mutex);
-        ++consumed;
-        if (!write_status.ok()) stop = true;
-        changed.notify_all();
+        producer->join();
+        if (!read_status.ok()) return read_status;
+        if (!write_status.ok()) return write_status;
+        return sink.finish();
       }
-      producer->join();
-      if (!read_status.ok()) return read_status;
-      if (!write_status.ok()) return write_status;
-      return sink.finish();
     }
-  }
 #endif
-  std::vector<float> frame(source.info().floats_per_frame());
-  for (uint32_t k = 0; k < source.info().frame_count; ++k) {
-    MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, frame));
-    MESHSEQ_RETURN_IF_ERROR(sink.write_frame(frame));
-  }
-  return sink.finish();
+    std::vector<float> frame(source.info().floats_per_frame());
+    for (uint32_t k = 0; k < source.info().frame_count; ++k) {
+      MESHSEQ_RETURN_IF_ERROR(source.read_frame(k, frame));
+      MESHSEQ_RETURN_IF_ERROR(sink.write_frame(frame));
+    }
+    return sink.finish();
+  });
 }
 
 }  // namespace meshseq
