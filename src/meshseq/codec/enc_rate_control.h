@@ -74,6 +74,9 @@ class RateController {
   double target(uint32_t g, double side_bits, double spread);
   // The problem with the rate corrections learnt so far.
   AllocationProblem with_corrections(AllocationProblem p) const;
+  // The multiplier the next GOF starts from: the planned one (two-pass) or
+  // the previous GOF's.
+  double lambda_hint() const { return lambda_hint_; }
   // Solves for `target` with `at` (which must apply with_corrections).
   Allocation allocate(const AllocationAt& at, double target, double side_bits);
   // Learns from one attempt: modelled against actual bits per level, and error.

@@ -145,6 +145,12 @@ FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) 
   return h;
 }
 
+// An error that falls by less than this many octaves per octave of the
+// multiplier, over at least one octave, has reached a floor (at high
+// resolution it falls by about one; over shorter moves the attempts' noise
+// decides).
+constexpr double kErrorFloorElasticity = 0.25;
+
 // `problem`: the one the kept attempt was allocated on (its rate corrections
 // included).
 void report_subbands(uint32_t g, const AllocationProblem& problem, const GofPayload& payload, const Allocation& a,
@@ -316,10 +322,21 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
       const double side_bits = gof_encoder.side_bits(payload, layout);
       const bool last = g + 1 == gofs;
       const double target = rate.target(g, side_bits, spread);
-      double best_miss = INFINITY;
-      GofPayload best;
-      Allocation best_allocation;
-      AllocationProblem best_problem;
+      // The attempt closest to the target, and (error targets) the one of
+      // least D + lambda R at the multiplier of the GOFs before (two-pass:
+      // the planned one), kept when the target proves out of reach.
+      struct Kept {
+        GofPayload payload;
+        Allocation allocation;
+        AllocationProblem problem;
+        ByteWriter chunk;
+        std::vector<float> recon;
+        double error = 0.0;
+      };
+      std::optional<Kept> closest, cheapest;
+      double best_miss = INFINITY, best_cost = INFINITY;
+      double lambda_ref = g > 0 || rate.two_pass() ? rate.lambda_hint() : 0.0;
+      bool out_of_reach = false;
       // First attempt from the models; then the multiplier is corrected on
       // what the attempts actually gave (Newton with the model's slope, then
       // the secant through the last two, and once two attempts bracket the
@@ -339,6 +356,8 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
         Allocation a;
         if (tried.empty()) {
           a = rate.allocate(at, target, side_bits);
+        } else if (out_of_reach) {
+          a = at(lambda_ref);
         } else {
           const auto value = [&](const Allocation& x) { return rate.rate_mode() ? x.bits + side_bits : x.distortion; };
           // The bracket among the attempts with the frozen mapping: the
@@ -376,23 +395,53 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
         rate.learn(a, trial, err);
         const double actual = rate.rate_mode() ? 8.0 * static_cast<double>(c.size()) : err;
         tried.push_back({std::log2(a.lambda), std::log2(std::max(actual, 1e-300))});
-        if (std::abs(actual - target) < best_miss) {
-          best_miss = std::abs(actual - target);
-          best = std::move(trial);
-          best_allocation = a;
-          best_problem = corrected;
-          chunk = std::move(c);
-          recon.swap(attempt_recon);
-          chunk_error = err;
+        if (lambda_ref <= 0.0) lambda_ref = a.lambda;
+        const double cost = err + lambda_ref * 8.0 * static_cast<double>(c.size());
+        const bool is_closest = std::abs(actual - target) < best_miss;
+        const bool is_cheapest = !rate.rate_mode() && cost < best_cost;
+        if (is_closest || is_cheapest) {
+          Kept k{std::move(trial), a, corrected, std::move(c), attempt_recon, err};
+          if (is_closest && is_cheapest) cheapest = k;
+          if (is_closest) {
+            best_miss = std::abs(actual - target);
+            closest = std::move(k);
+          } else {
+            cheapest = std::move(k);
+          }
+          if (is_cheapest) best_cost = cost;
         }
-        if (rate.acceptable(actual, target, last)) break;
+        if (rate.acceptable(actual, target, last) || out_of_reach) break;
+        // An error target out of reach: the error stays above it and hardly
+        // falls with the multiplier (a floor that finer steps cannot lower:
+        // the last GOF of a sequence whose length is not a multiple of 2^L
+        // has no LF frame of its own, and its frame 0 keeps the error of the
+        // previous chunk's LF step, which the open-loop prediction spreads to
+        // every frame). Finer steps would only spend bits (samba --kg 2: 2.4
+        // of the file's 3.1 Mbit in its last 15 frames).
+        if (!rate.rate_mode() && tried.size() >= 2) {
+          const auto& [l1, v1] = tried[tried.size() - 2];
+          const auto& [l2, v2] = tried.back();
+          if (v1 > log_target && v2 > log_target && l1 - l2 >= 1.0 && v1 - v2 < kErrorFloorElasticity * (l1 - l2)) {
+            // One more attempt at the reference multiplier (unless one was
+            // near it), then the cheapest of all.
+            out_of_reach = true;
+            bool near = false;
+            for (const auto& t : tried) near = near || std::abs(t.first - std::log2(lambda_ref)) < 0.25;
+            if (near) break;
+            continue;
+          }
+        }
         // Other GOFs stop after kMaxAttempts unless they missed by far.
         if (!last && attempt + 1 >= RateController::kMaxAttempts && best_miss <= RateController::kFarMiss * target) {
           break;
         }
       }
-      payload = std::move(best);
-      report_subbands(g, best_problem, payload, best_allocation, result);
+      Kept& kept = out_of_reach && cheapest ? *cheapest : *closest;
+      payload = std::move(kept.payload);
+      chunk = std::move(kept.chunk);
+      recon.swap(kept.recon);
+      chunk_error = kept.error;
+      report_subbands(g, kept.problem, payload, kept.allocation, result);
     }
     rate.commit(8.0 * static_cast<double>(chunk.size()), spread, chunk_error);
     gof_offsets.push_back(offset);

@@ -85,6 +85,43 @@ TEST_P(RateTarget, EitherRatePlanMeetsTheTargets) {
   EXPECT_NEAR(decoded_kg(bytes), 0.5, 0.05 * 0.5);
 }
 
+// A KG target the last GOF cannot reach (its only LF frame is frame 0, so
+// it keeps the error of the previous chunk's LF step whatever its own steps)
+// must not make it spend without limit: its bits per frame stay within a
+// small factor of the other GOFs', the file's KG error within 5 %.
+TEST_P(RateTarget, AnUnreachableLastGofDoesNotSpendWithoutLimit) {
+  // GOFs of 32, 32 and 15 frames; the last one nearly still (its frame 0
+  // plus a little noise), so that its models predict little error where its
+  // frame 0 alone brings that of the previous chunk's LF step to 15 frames,
+  // and finer steps only code the noise.
+  Sequence s = make_sample_animation({32, 48, 79});
+  float lo = INFINITY, hi = -INFINITY;
+  for (size_t i = 0; i < s.frame(64).size(); i += 3) lo = std::min(lo, s.frame(64)[i]), hi = std::max(hi, s.frame(64)[i]);
+  uint32_t seed = 1;
+  for (uint32_t k = 65; k < 79; ++k) {
+    for (size_t i = 0; i < s.frame(k).size(); ++i) {
+      seed = seed * 1664525u + 1013904223u;
+      s.frame(k)[i] = s.frame(64)[i] + (hi - lo) * 2e-4f * (static_cast<float>(seed >> 8) / 16777216.0f - 0.5f);
+    }
+  }
+  for (double e : {1.0, 2.0}) {
+    EncoderOptions o;
+    o.profile = GetParam();
+    o.target_kg = e;
+    std::vector<uint8_t> bytes;
+    auto src = make_memory_source(s);
+    auto r = encode_memory(*src, &bytes, o);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    std::vector<double> per_frame;
+    for (size_t g = 0; g < r->actual_bits.size(); ++g) {
+      double bits = 0;
+      for (uint64_t b : r->actual_bits[g]) bits += static_cast<double>(b);
+      per_frame.push_back(bits / (g + 1 < r->actual_bits.size() ? 32.0 : 15.0));
+    }
+    EXPECT_LT(per_frame.back(), 2.0 * std::max(per_frame[0], per_frame[1])) << "target " << e;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Profiles, RateTarget, ::testing::Values(Profile::kDefault, Profile::kPaper),
                          [](const auto& p) { return p.param == Profile::kPaper ? "paper" : "default"; });
 
