@@ -13,15 +13,7 @@
 namespace meshseq::codec {
 namespace {
 
-class CollectSink final : public FrameSink {
- public:
-  Status write_frame(std::span<const float> xyz) override {
-    frames.insert(frames.end(), xyz.begin(), xyz.end());
-    return {};
-  }
-  Status finish() override { return {}; }
-  std::vector<float> frames;
-};
+using testing::CollectSink;
 
 class RealData : public ::testing::TestWithParam<const char*> {};
 

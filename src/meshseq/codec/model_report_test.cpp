@@ -9,6 +9,7 @@
 #include "meshseq/codec/encoder.h"
 #include "meshseq/codec/model_chunk.h"
 #include "meshseq/sample/sample.h"
+#include "meshseq/testing/testing.h"
 
 namespace meshseq::codec {
 namespace {
@@ -18,15 +19,7 @@ const Sequence& sample() {
   return s;
 }
 
-class CollectSink final : public FrameSink {
- public:
-  Status write_frame(std::span<const float> xyz) override {
-    frames.insert(frames.end(), xyz.begin(), xyz.end());
-    return {};
-  }
-  Status finish() override { return {}; }
-  std::vector<float> frames;
-};
+using testing::CollectSink;
 
 StatusOr<EncodeResult> encode_sample(const EncoderOptions& o, std::vector<uint8_t>* bytes, FrameSink* recon = nullptr) {
   auto src = make_memory_source(sample());

@@ -15,15 +15,7 @@
 namespace meshseq::codec {
 namespace {
 
-class CollectSink final : public FrameSink {
- public:
-  Status write_frame(std::span<const float> xyz) override {
-    frames.insert(frames.end(), xyz.begin(), xyz.end());
-    return {};
-  }
-  Status finish() override { return {}; }
-  std::vector<float> frames;
-};
+using testing::CollectSink;
 
 // Encodes, decodes, and checks that the decoder's frames are the encoder's
 // reconstruction; returns the decoded frames.
