@@ -73,7 +73,8 @@ TEST(RangeCoder, TruncatedStreamIsReportedNotOverread) {
 
 TEST(IntegerCoder, RoundTripsExtremesAndRandomValues) {
   std::vector<uint32_t> u{0, 1, 2, 3, 7, 8, 255, 256, 65535, 1u << 31, 0xFFFFFFFEu, 0xFFFFFFFFu};
-  std::vector<int32_t> s{0, 1, -1, 2, -2, 1000, -1000, INT32_MAX, INT32_MIN, INT32_MIN + 1};
+  // As many as u: the loops below index both.
+  std::vector<int32_t> s{0, 1, -1, 2, -2, 1000, -1000, INT32_MAX, INT32_MIN, INT32_MIN + 1, 65535, -65536};
   std::mt19937 rng(11);
   std::geometric_distribution<uint32_t> geo(0.05);
   for (int i = 0; i < 20000; ++i) {
