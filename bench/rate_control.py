@@ -24,6 +24,10 @@ import sys
 import tempfile
 import time
 
+# The machine line and the commit, as the RD benchmark writes them.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "rd"))
+from rd_benchmark import git_head as commit, machine  # noqa: E402
+
 SEQUENCES = ["chicken", "cow", "horse-gallop", "samba"]
 PROFILES = ["default", "paper"]
 BPVF_TARGETS = [0.5, 1, 2, 4, 8]
@@ -31,34 +35,6 @@ KG_TARGETS = [0.05, 0.1, 0.2, 0.5, 1, 2]
 UNIFORM_RATES = [1, 2, 4]
 BPVF_TOLERANCE = 0.03
 KG_TOLERANCE = 0.05
-
-
-def machine():
-    cpu = "unknown cpu"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    mem = ""
-    try:
-        with open("/proc/meminfo") as f:
-            kib = int(f.readline().split()[1])
-            mem = ", %.0f GiB" % (kib / 2**20)
-    except (OSError, ValueError, IndexError):
-        pass
-    return "%d cores (%s)%s, %s %s" % (os.cpu_count(), cpu, mem, platform.system(), platform.release())
-
-
-def commit():
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 class Encoder:
