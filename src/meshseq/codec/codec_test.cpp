@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <numeric>
 
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
+#include "meshseq/core/crc32.h"
 #include "meshseq/sample/sample.h"
 #include "meshseq/testing/testing.h"
 
@@ -189,6 +191,113 @@ TEST(Codec, DamagedFilesGiveClearErrors) {
   std::vector<uint8_t> m = bytes;
   m[1] = 'X';
   EXPECT_EQ(open_and_decode(m).code(), StatusCode::kCorrupt);
+}
+
+// The decoder's pipeline (decoding GOF g + 1 while g is returned) against
+// the GOF-by-GOF decoder (threads = 1): equal frames and equal errors, in
+// order and with jumps, for damaged streams whose chunk CRC is right.
+std::unique_ptr<Decoder> open_with_threads(const std::vector<uint8_t>& bytes, uint32_t threads) {
+  DecoderLimits limits;
+  limits.threads = threads;
+  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "p.msq"), limits);
+  EXPECT_TRUE(d.ok()) << d.status().message();
+  return d.ok() ? std::move(*d) : nullptr;
+}
+
+// Reads `frames` in turn: each frame's values, or its error message.
+std::vector<std::string> read_frames(Decoder& d, std::span<const uint32_t> frames) {
+  std::vector<std::string> out;
+  std::vector<float> xyz(d.info().floats_per_frame());
+  for (uint32_t k : frames) {
+    Status st = d.read_frame(k, xyz);
+    out.push_back(st.ok() ? std::string(reinterpret_cast<const char*>(xyz.data()), xyz.size() * sizeof(float))
+                          : "error: " + st.message());
+  }
+  return out;
+}
+
+size_t varint_size(uint64_t v) {
+  size_t n = 1;
+  for (; v >= 0x80; v >>= 7) ++n;
+  return n;
+}
+
+// `bytes` with stream `stream` (0 LF, j HF level j) of GOF g damaged so that
+// the stream decoder fails, the chunk's CRC made right again.
+std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g, uint32_t stream) {
+  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "p.msq"));
+  EXPECT_TRUE(d.ok());
+  auto report = (*d)->report();
+  EXPECT_TRUE(report.ok());
+  const FileReport::Gof& info = report->gofs[g];
+  const size_t chunk = chunk_offsets(bytes)[2 + g];
+  uint32_t length = 0;
+  std::memcpy(&length, &bytes[chunk + 1], 4);
+  // Streams run to the end of the payload: HF 1..L last.
+  size_t end = chunk + 5 + length;
+  for (size_t j = info.hf_bytes.size(); j > stream; --j) end -= info.hf_bytes[j - 1] + varint_size(info.hf_bytes[j - 1]);
+  const size_t size = stream == 0 ? info.lf_bytes : info.hf_bytes[stream - 1];
+  EXPECT_GT(size, 4u);
+  for (size_t at = end - size; at < end; ++at) {
+    std::vector<uint8_t> out = bytes;
+    out[at] ^= 0xA5;
+    const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
+    std::memcpy(&out[chunk + 5 + length], &crc, 4);
+    std::vector<uint8_t> payload(out.begin() + static_cast<std::ptrdiff_t>(chunk + 5),
+                                 out.begin() + static_cast<std::ptrdiff_t>(chunk + 5 + length));
+    auto parsed = start_gof_decoding(payload, (*d)->header(), g, {}, (*d)->coding_graph(), DecodeDepth::kFraming);
+    EXPECT_TRUE(parsed.ok());
+    // Kept when the GOF-by-GOF decoder fails on this stream.
+    auto fresh = open_with_threads(out, 1);
+    const uint32_t frame = g * (*d)->header().gof_size;
+    const std::vector<uint32_t> one = {frame};
+    const std::string what = stream == 0 ? "LF stream corrupt" : fmt::format("HF level {} stream corrupt", stream);
+    if (read_frames(*fresh, one)[0].find(what) != std::string::npos) return out;
+  }
+  ADD_FAILURE() << "no damage of GOF " << g << " stream " << stream << " is detected";
+  return bytes;
+}
+
+TEST(Codec, PipelinedDecodingEqualsGofByGofDecoding) {
+  Sequence s = testing::make_wave_sequence(8, 8, 70);
+  for (Profile profile : {Profile::kDefault, Profile::kPaper}) {
+    auto src = make_memory_source(s);
+    std::vector<uint8_t> bytes;
+    EncoderOptions o;
+    o.gof = 8;
+    o.levels = 3;
+    o.profile = profile;
+    ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
+    std::vector<uint32_t> in_order(70), jumps;
+    std::iota(in_order.begin(), in_order.end(), 0u);
+    // Forward, back, skips, the last GOF, repeats.
+    for (uint32_t k : {0u, 9u, 17u, 8u, 25u, 40u, 41u, 56u, 69u, 3u, 62u, 63u, 64u, 24u, 33u, 34u}) jumps.push_back(k);
+    const auto clean = read_frames(*open_with_threads(bytes, 1), in_order);
+    for (uint32_t threads : {2u, 3u}) {
+      EXPECT_EQ(read_frames(*open_with_threads(bytes, threads), in_order), clean) << threads;
+      const auto jumped = read_frames(*open_with_threads(bytes, threads), jumps);
+      for (size_t i = 0; i < jumps.size(); ++i) EXPECT_EQ(jumped[i], clean[jumps[i]]) << "frame " << jumps[i];
+    }
+    // A damaged HF stream of GOF 3 fails GOF 3 alone; a damaged LF stream
+    // also the GOFs whose frame 0 it carries.
+    for (uint32_t stream : {0u, 1u, 3u}) {
+      const std::vector<uint8_t> bad = damage_stream(bytes, 3, stream);
+      const auto expected = read_frames(*open_with_threads(bad, 1), in_order);
+      for (uint32_t k = 0; k < 70; ++k) {
+        if (k < 24 || (stream > 0 && k >= 32)) {
+          EXPECT_EQ(expected[k], clean[k]) << "frame " << k << " stream " << stream;
+        } else if (k < 32 || profile == Profile::kDefault || k < 40) {
+          EXPECT_NE(expected[k].find("p.msq: GOF 3"), std::string::npos) << k << ": " << expected[k].substr(0, 80);
+        } else {
+          EXPECT_EQ(expected[k], clean[k]) << "frame " << k << " stream " << stream;  // the paper's LF: chunk 4 alone
+        }
+      }
+      EXPECT_EQ(read_frames(*open_with_threads(bad, 2), in_order), expected) << "stream " << stream;
+      const auto jumped = read_frames(*open_with_threads(bad, 2), jumps);
+      const auto jumped_alone = read_frames(*open_with_threads(bad, 1), jumps);
+      EXPECT_EQ(jumped, jumped_alone) << "stream " << stream;
+    }
+  }
 }
 
 }  // namespace

@@ -46,6 +46,9 @@ struct DecoderLimits {
   uint32_t max_clusters = 64;
   // Working memory of one GOF (frames + look-ahead, floats and ints).
   uint64_t max_gof_bytes = uint64_t{4} << 30;
+  // Worker threads of the decoder's pipeline (decoder.h): 0 one per core
+  // (none on a single core), 1 none (GOF by GOF, streams at once), n > 1 n.
+  uint32_t threads = 0;
 };
 
 struct FileHeader {

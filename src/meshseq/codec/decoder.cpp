@@ -3,8 +3,50 @@
 #include <algorithm>
 #include <cstring>
 #include <numeric>
+#include <thread>
 
 namespace meshseq::codec {
+
+// A GOF of the pipeline. Set at creation (then read-only): g, status (of
+// reading and parsing the chunk), bytes, decoding's parse, labels. Guarded by
+// pipeline_mutex_: remaining, next, lf_done, lf_failed, first_frame(_known),
+// out_of_memory; a stream's job alone writes its frames.
+struct Decoder::Pending {
+  uint32_t g = 0;
+  Status status;
+  std::vector<uint8_t> bytes;
+  std::unique_ptr<GofDecoding> decoding;
+  std::vector<uint8_t> labels;       // in force for g (after its chunk)
+  std::vector<float> first_frame;    // frame 0 of g (empty for GOF 0)
+  bool first_frame_known = false;
+  uint32_t remaining = 0;            // stream jobs not finished
+  bool lf_done = false, lf_failed = false;
+  bool broken = false;               // the previous GOF's LF failed: no frame 0
+  bool out_of_memory = false;
+  bool cancelled = false;
+  std::weak_ptr<Pending> next;       // g + 1, whose LF waits for this one's
+};
+
+namespace {
+// A GOF decodes ahead only while its working memory stays below this (the
+// pipeline holds two GOFs' quantized values).
+[[maybe_unused]] constexpr uint64_t kPipelineGofBytes = uint64_t{256} << 20;
+
+// Frame 0 of the next GOF as it decodes: the look-ahead LF values of `p`.
+std::vector<float> lookahead_frame(const GofPayload& p, size_t stride, int shift) {
+  std::vector<float> out(stride);
+  const int32_t* q = p.q.data() + size_t{p.frames} * stride;
+  for (size_t i = 0; i < stride; i += 3) {
+    for (size_t a = 0; a < 3; ++a) out[i + a] = dequantize(q[i + a], p.steps.lf[a], shift);
+  }
+  return out;
+}
+}  // namespace
+
+Decoder::~Decoder() {
+  cancel_pipeline();
+  pool_.reset();
+}
 
 StatusOr<std::unique_ptr<Decoder>> Decoder::open_file(const std::string& path,
                                                       const DecoderLimits& limits) {
@@ -174,15 +216,213 @@ StatusOr<std::span<const float>> Decoder::decode_gof(uint32_t g) {
   auto frames = no_throw(source_->name(), [&] { return decode_gof_unguarded(g); });
   if (!frames.ok() && frames.status().code() == StatusCode::kOutOfMemory) {
     // Nothing decoded so far is trusted after an allocation failed midway.
+    cancel_pipeline();
     current_ = labels_for_ = first_frame_for_ = -1;
   }
   return frames;
+}
+
+void Decoder::cancel_pipeline() {
+  std::lock_guard lock(pipeline_mutex_);
+  for (auto& p : pipeline_) p->cancelled = true;
+  pipeline_.clear();
+}
+
+void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
+  pool_->submit([this, p, k] {
+    bool ok = false, out_of_memory = false, ran = false;
+    {
+      std::lock_guard lock(pipeline_mutex_);
+      ran = !p->cancelled;
+    }
+    if (ran) {
+      try {
+        ok = p->decoding->decode(k, graph_);
+      } catch (...) {
+        // bad_alloc or length_error: no exception may leave a worker.
+        out_of_memory = true;
+      }
+    }
+    std::vector<float> lookahead;
+    std::shared_ptr<Pending> next;
+    if (k == 0) {
+      std::unique_lock lock(pipeline_mutex_);
+      next = p->next.lock();
+      lock.unlock();
+      if (ok && next) {
+        try {
+          lookahead = lookahead_frame(p->decoding->payload, info_.floats_per_frame(), value_shift(header_));
+        } catch (...) {
+          ok = false, out_of_memory = true;
+        }
+      }
+    }
+    std::lock_guard lock(pipeline_mutex_);
+    if (k == 0) {
+      p->lf_done = ok;
+      p->lf_failed = !ok;
+      if (next && !next->cancelled && next->status.ok() && !next->first_frame_known) {
+        if (ok) {
+          next->first_frame = std::move(lookahead);
+          next->first_frame_known = true;
+          if (lf_refers_to_first_frame(header_)) {
+            next->decoding->set_first_frame(next->first_frame);
+            submit_stream(next, 0);
+          }
+        } else if (lf_refers_to_first_frame(header_)) {
+          // Its LF stream will never run.
+          next->broken = true;
+          --next->remaining;
+        } else {
+          next->broken = true;
+        }
+      }
+    }
+    if (out_of_memory) p->out_of_memory = true;
+    --p->remaining;
+    pipeline_changed_.notify_all();
+  });
+}
+
+std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<const uint8_t> labels_before,
+                                                         const std::shared_ptr<Pending>& previous) {
+  auto p = std::make_shared<Pending>();
+  p->g = g;
+  auto bytes = read_gof_chunk(g);
+  if (!bytes.ok()) {
+    p->status = std::move(bytes).take_status();
+    return p;
+  }
+  p->bytes = std::move(*bytes);
+  auto d = start_gof_decoding(p->bytes, header_, g, labels_before, graph_, DecodeDepth::kAll);
+  if (!d.ok()) {
+    p->status = std::move(d).take_status().context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+    return p;
+  }
+  p->decoding = std::move(*d);
+  const GofPayload& payload = p->decoding->payload;
+  if (payload.cluster_mode == ClusterMode::kNew) p->labels = payload.labels;
+  if (payload.cluster_mode == ClusterMode::kPrevious) p->labels.assign(labels_before.begin(), labels_before.end());
+  const uint32_t streams = static_cast<uint32_t>(p->decoding->streams.size());
+  p->remaining = streams;
+  // HF streams at once, costliest first; the LF stream once frame 0 is known.
+  std::vector<uint32_t> hf(streams - 1);
+  std::iota(hf.begin(), hf.end(), 1u);
+  std::stable_sort(hf.begin(), hf.end(), [&](uint32_t a, uint32_t b) {
+    return p->decoding->cost(a, header_.vertex_count) > p->decoding->cost(b, header_.vertex_count);
+  });
+  std::lock_guard lock(pipeline_mutex_);
+  bool submit_lf = !lf_refers_to_first_frame(header_);
+  if (g == 0) {
+    p->first_frame_known = true;
+  } else if (!previous) {
+    p->first_frame = first_frame_;  // prepare_first_frame(g) set it
+    p->first_frame_known = true;
+  } else if (previous->lf_done) {
+    p->first_frame = lookahead_frame(previous->decoding->payload, info_.floats_per_frame(), value_shift(header_));
+    p->first_frame_known = true;
+  } else if (previous->lf_failed) {
+    // No frame 0: decode_gof(g) will take the sequential way.
+    p->broken = true;
+    --p->remaining;
+    submit_lf = false;
+  } else {
+    previous->next = p;  // its LF job sets frame 0 and starts this LF stream
+  }
+  if (p->first_frame_known) {
+    p->decoding->set_first_frame(p->first_frame);
+    submit_lf = true;
+  }
+  for (uint32_t k : hf) submit_stream(p, k);
+  if (submit_lf) submit_stream(p, 0);
+  return p;
+}
+
+StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
+  const size_t stride = info_.floats_per_frame();
+  const GofLayout layout = gof_layout_for(header_, g);
+  std::shared_ptr<Pending> p;
+  {
+    std::lock_guard lock(pipeline_mutex_);
+    if (!pipeline_.empty() && pipeline_.front()->g == g && !pipeline_.front()->broken) p = pipeline_.front();
+  }
+  if (!p) {
+    cancel_pipeline();
+    // A jump (or the first GOF): what g depends on, the way of the
+    // sequential decoder.
+    MESHSEQ_RETURN_IF_ERROR(prepare_first_frame(g));
+    if (g > 0 && header_.clusters > 1 && labels_for_ != int64_t{g} - 1) {
+      MESHSEQ_RETURN_IF_ERROR(prepare_labels(g - 1));
+    }
+    p = start_pending(g, labels_, nullptr);
+    std::lock_guard lock(pipeline_mutex_);
+    pipeline_.push_back(p);
+  }
+  {
+    // Decode g + 1 ahead, then wait for g.
+    std::unique_lock lock(pipeline_mutex_);
+    const bool ahead = p->status.ok() && g + 1 < gof_count() && pipeline_.size() == 1;
+    lock.unlock();
+    if (ahead) {
+      // Memory for the next GOF that cannot be had is not this GOF's error:
+      // without it, g + 1 decodes when asked for.
+      std::shared_ptr<Pending> n;
+      try {
+        n = start_pending(g + 1, p->labels, p);
+      } catch (...) {
+        n = nullptr;
+      }
+      lock.lock();
+      if (n) {
+        pipeline_.push_back(std::move(n));
+      } else {
+        p->next.reset();
+      }
+      lock.unlock();
+    }
+    lock.lock();
+    pipeline_changed_.wait(lock, [&] { return p->remaining == 0; });
+    pipeline_.pop_front();
+  }
+  if (!p->status.ok()) {
+    cancel_pipeline();
+    return p->status;
+  }
+  if (p->out_of_memory) return Status(StatusCode::kOutOfMemory, fmt::format("{}: GOF {}: out of memory", source_->name(), g));
+  if (Status s = p->decoding->status(); !s.ok()) {
+    cancel_pipeline();
+    return s.context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+  }
+  const GofPayload& payload = p->decoding->payload;
+  labels_ = p->labels;
+  labels_for_ = g;
+  frames_.assign((size_t{layout.frames} + 1) * stride, 0.0f);
+  reconstruct_gof(layout, payload, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame),
+                  frames_);
+  if (layout.has_lookahead) {
+    first_frame_.assign(frames_.end() - static_cast<std::ptrdiff_t>(stride), frames_.end());
+    first_frame_for_ = g + 1;
+  }
+  current_ = g;
+  return std::span<const float>(frames_).first(size_t{layout.frames} * stride);
 }
 
 StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
   if (g >= gof_count()) return InvalidArgument("{}: GOF {} of {}", source_->name(), g, gof_count());
   const size_t stride = info_.floats_per_frame();
   const GofLayout layout = gof_layout_for(header_, g);
+  if (current_ != int64_t{g} && !pool_tried_) {
+    pool_tried_ = true;
+#if !defined(__EMSCRIPTEN__)
+    const uint64_t gof_bytes = (uint64_t{header_.gof_size} + 1) * stride * sizeof(int32_t);
+    const unsigned threads = limits_.threads ? limits_.threads : std::thread::hardware_concurrency();
+    if (threads > 1 && gof_count() > 1 && gof_bytes <= kPipelineGofBytes) pool_ = WorkerPool::create(threads);
+#endif
+  }
+  if (current_ != int64_t{g} && pool_) {
+    current_ = -1;
+    return decode_gof_pipelined(g);
+  }
   if (current_ != int64_t{g}) {
     current_ = -1;
     MESHSEQ_RETURN_IF_ERROR(prepare_first_frame(g));

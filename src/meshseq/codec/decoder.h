@@ -3,6 +3,13 @@
 // decodes the chunks its GOF depends on (the previous chunk's last LF value,
 // and the cluster labels in force).
 //
+// With threads, reading in order decodes ahead: while GOF g is reconstructed
+// and its frames returned, the entropy-coded streams of g + 1 decode on a
+// pool of worker threads (one per core), so both cores stay busy (the
+// streams are most of the work). The LF stream of g + 1 starts when that of
+// g has given its look-ahead frame. Errors of a GOF decoded ahead are
+// reported when that GOF is asked for, exactly as without the pipeline.
+//
 // Safe for untrusted input: every count is checked against the documented
 // limits (DecoderLimits) and against the bytes that remain before anything
 // is allocated; every chunk's CRC is verified before it is parsed; every
@@ -11,12 +18,16 @@
 // kOutOfMemory Status.
 #pragma once
 
+#include <condition_variable>
+#include <deque>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include "meshseq/codec/codec.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {
 
@@ -43,6 +54,7 @@ struct FileReport {
 
 class Decoder final : public FrameSource {
  public:
+  ~Decoder() override;
   static StatusOr<std::unique_ptr<Decoder>> open(std::unique_ptr<ByteSource> source,
                                                  const DecoderLimits& limits = {});
   static StatusOr<std::unique_ptr<Decoder>> open_file(const std::string& path,
@@ -74,6 +86,14 @@ class Decoder final : public FrameSource {
   Status prepare_labels(uint32_t g);
   Status prepare_first_frame(uint32_t g);
 
+  // The pipeline (see the top): a GOF whose streams decode on pool_.
+  struct Pending;
+  StatusOr<std::span<const float>> decode_gof_pipelined(uint32_t g);
+  std::shared_ptr<Pending> start_pending(uint32_t g, std::span<const uint8_t> labels_before,
+                                         const std::shared_ptr<Pending>& previous);
+  void submit_stream(const std::shared_ptr<Pending>& p, uint32_t k);
+  void cancel_pipeline();
+
   std::unique_ptr<ByteSource> source_;
   DecoderLimits limits_;
   FileHeader header_;
@@ -95,6 +115,12 @@ class Decoder final : public FrameSource {
   int64_t labels_for_ = -1;          // the GOF labels_ belongs to
   std::vector<float> first_frame_;   // frame 0 of GOF first_frame_for_
   int64_t first_frame_for_ = -1;
+
+  std::mutex pipeline_mutex_;
+  std::condition_variable pipeline_changed_;
+  std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
+  bool pool_tried_ = false;
+  std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes
 };
 
 }  // namespace meshseq::codec

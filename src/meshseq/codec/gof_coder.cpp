@@ -287,15 +287,15 @@ std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout
   return std::move(w.bytes());
 }
 
-StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const FileHeader& header,
-                                        uint32_t expected_index,
-                                        std::span<const uint8_t> previous_labels,
-                                        const CodingGraph& graph, std::span<const float> first_frame,
-                                        DecodeDepth depth) {
+StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_t> bytes, const FileHeader& header,
+                                                          uint32_t expected_index,
+                                                          std::span<const uint8_t> previous_labels,
+                                                          const CodingGraph& graph, DecodeDepth depth) {
   const std::span<const uint32_t> order = graph.order;
-  const bool spatial = header.profile != Profile::kPaper;
+  auto d = std::make_unique<GofDecoding>();
+  d->spatial = header.profile != Profile::kPaper;
+  GofPayload& g = d->payload;
   ByteReader r(bytes);
-  GofPayload g;
   uint64_t index = 0, first = 0, frames = 0;
   uint8_t flags = 0, mode = 0;
   if (!r.read_varint(&index) || !r.read_varint(&first) || !r.read_varint(&frames) ||
@@ -303,6 +303,7 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
     return Corrupt("GOF header truncated");
   }
   const GofLayout layout = gof_layout_for(header, expected_index);
+  d->layout = layout;
   if (index != expected_index || first != uint64_t{expected_index} * header.gof_size ||
       frames != layout.frames || flags != (layout.has_lookahead ? 1 : 0)) {
     return Corrupt("GOF {} header says GOF {} (frames {}..+{}), expected frames {}..+{}",
@@ -365,57 +366,79 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
   const size_t stride = size_t{header.vertex_count} * 3;
   if (!read_stream(r, &s)) return Truncated("GOF LF stream truncated");
   g.lf_bytes = s.size();
-  const std::span<const uint8_t> lf_stream = s;
-  std::vector<std::span<const uint8_t>> hf_streams(header.levels);
+  d->streams.push_back(s);
   for (uint32_t j = 0; j < header.levels; ++j) {
-    if (!read_stream(r, &hf_streams[j])) return Truncated("GOF HF level {} stream truncated", j + 1);
-    g.hf_bytes.push_back(hf_streams[j].size());
+    if (!read_stream(r, &s)) return Truncated("GOF HF level {} stream truncated", j + 1);
+    g.hf_bytes.push_back(s.size());
+    d->streams.push_back(s);
   }
   if (!r.at_end()) return Corrupt("GOF chunk has {} trailing bytes", r.remaining());
-  if (depth < DecodeDepth::kLowFrequency) return g;
-
-  // The streams decode independently (into distinct frames): at once.
+  if (depth < DecodeDepth::kLowFrequency) {
+    d->streams.clear();
+    return d;
+  }
+  // The streams decode independently, into distinct frames.
+  if (depth != DecodeDepth::kAll) d->streams.resize(1);
   g.q.assign((size_t{layout.frames} + 1) * stride, 0);
   g.predictors.assign(size_t{layout.frames} + 1, Predictors{});
-  const uint32_t streams = depth == DecodeDepth::kAll ? 1 + header.levels : 1;
-  std::vector<uint8_t> ok(streams, 0);
-  std::vector<std::vector<SpatialFrame>> stream_frames(streams);
-  std::vector<int32_t> reference;
-  if (spatial) {
-    reference = lf_reference(first_frame, g.steps.lf);
-    stream_frames[0] = lf_spatial_frames(g, layout, stride, reference, nullptr, nullptr);
-    for (uint32_t j = 1; j < streams; ++j) stream_frames[j] = hf_spatial_frames(g, layout, j, stride, nullptr);
+  d->ok.assign(d->streams.size(), 0);
+  if (d->spatial) {
+    d->frames.resize(d->streams.size());
+    for (uint32_t j = 1; j < d->streams.size(); ++j) d->frames[j] = hf_spatial_frames(g, layout, j, stride, nullptr);
   }
-  std::vector<std::function<bool()>> tasks;
-  for (uint32_t k = 0; k < streams; ++k) {
-    tasks.push_back([&, k] {
-      const std::span<const uint8_t> stream = k == 0 ? lf_stream : hf_streams[k - 1];
-      if (spatial) {
-        ok[k] = decode_spatial(stream, stream_frames[k], graph, k == 0);
-      } else if (k == 0) {
-        ok[k] = decode_lf_frames(stream, g.q, stride, chunk_lf_frames(layout, expected_index == 0), order);
-      } else {
-        ok[k] = decode_hf_level(stream, g.q, stride, layout.hf[k - 1], order);
-      }
-      return ok[k] != 0;
-    });
-  }
+  return d;
+}
+
+void GofDecoding::set_first_frame(std::span<const float> first_frame) {
+  if (!spatial || streams.empty()) return;
+  const size_t stride = payload.q.size() / (size_t{layout.frames} + 1);
+  reference = lf_reference(first_frame, payload.steps.lf);
+  frames[0] = lf_spatial_frames(payload, layout, stride, reference, nullptr, nullptr);
+}
+
+double GofDecoding::cost(uint32_t k, uint32_t vertex_count) const {
   // Decoding time grows with the stream's bytes and its vertex-frames
-  // (measured on samba: about 5 vertex-frames per byte); costliest first.
-  std::vector<double> costs(streams);
-  for (uint32_t k = 0; k < streams; ++k) {
-    const size_t stream_frame_count =
-        spatial ? stream_frames[k].size() : (k == 0 ? layout.lf.size() : layout.hf[k - 1].size());
-    costs[k] = 5.0 * static_cast<double>(k == 0 ? lf_stream.size() : hf_streams[k - 1].size()) +
-               static_cast<double>(stream_frame_count) * header.vertex_count;
+  // (measured on samba: about 5 vertex-frames per byte).
+  const size_t frame_count = k == 0 ? chunk_lf_frames(layout, payload.index == 0).size() : layout.hf[k - 1].size();
+  return 5.0 * static_cast<double>(streams[k].size()) + static_cast<double>(frame_count) * vertex_count;
+}
+
+bool GofDecoding::decode(uint32_t k, const CodingGraph& graph) {
+  const size_t stride = payload.q.size() / (size_t{layout.frames} + 1);
+  if (spatial) {
+    ok[k] = decode_spatial(streams[k], frames[k], graph, k == 0);
+  } else if (k == 0) {
+    ok[k] = decode_lf_frames(streams[k], payload.q, stride, chunk_lf_frames(layout, payload.index == 0), graph.order);
+  } else {
+    ok[k] = decode_hf_level(streams[k], payload.q, stride, layout.hf[k - 1], graph.order);
   }
-  if (!run_all(tasks, costs)) {
-    if (!ok[0]) return Corrupt("GOF LF stream corrupt");
-    for (uint32_t k = 1; k < streams; ++k) {
-      if (!ok[k]) return Corrupt("GOF HF level {} stream corrupt", k);
-    }
+  return ok[k] != 0;
+}
+
+Status GofDecoding::status() const {
+  if (!ok.empty() && !ok[0]) return Corrupt("GOF LF stream corrupt");
+  for (uint32_t k = 1; k < ok.size(); ++k) {
+    if (!ok[k]) return Corrupt("GOF HF level {} stream corrupt", k);
   }
-  return g;
+  return {};
+}
+
+StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const FileHeader& header,
+                                        uint32_t expected_index,
+                                        std::span<const uint8_t> previous_labels,
+                                        const CodingGraph& graph, std::span<const float> first_frame,
+                                        DecodeDepth depth) {
+  MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<GofDecoding> d,
+                           start_gof_decoding(bytes, header, expected_index, previous_labels, graph, depth));
+  d->set_first_frame(first_frame);
+  std::vector<std::function<bool()>> tasks;
+  std::vector<double> costs;
+  for (uint32_t k = 0; k < d->streams.size(); ++k) {
+    tasks.push_back([&, k] { return d->decode(k, graph); });
+    costs.push_back(d->cost(k, header.vertex_count));
+  }
+  if (!run_all(tasks, costs)) MESHSEQ_RETURN_IF_ERROR(d->status());
+  return std::move(d->payload);
 }
 
 void reconstruct_gof(const GofLayout& layout, const GofPayload& gof, int shift,

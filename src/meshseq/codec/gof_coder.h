@@ -20,6 +20,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -84,6 +85,35 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
                                         std::span<const uint8_t> previous_labels,
                                         const CodingGraph& graph, std::span<const float> first_frame,
                                         DecodeDepth depth = DecodeDepth::kAll);
+
+// decode_gof_payload() in parts, for a caller that runs the entropy-coded
+// streams where it wants (the decoder's pipeline): start_gof_decoding()
+// parses the chunk and decodes its labels and displacement vectors; then
+// set_first_frame() (which the LF stream of the default profile predicts
+// from) and decode(k) for every stream k, at once on distinct threads if
+// wanted, and status(). The spans point into the chunk's bytes, which must
+// outlive the object; the object must not move once streams are decoding.
+struct GofDecoding {
+  GofPayload payload;
+  GofLayout layout;
+  bool spatial = false;
+  std::vector<std::span<const uint8_t>> streams;  // LF, HF 1..L (as deep as asked)
+  std::vector<std::vector<SpatialFrame>> frames;  // per stream, spatial coder
+  std::vector<int32_t> reference;                 // frame 0 on the LF grid
+  std::vector<uint8_t> ok;                        // per stream, after decode(k)
+
+  // `first_frame`: as for decode_gof_payload(); before decode(0).
+  void set_first_frame(std::span<const float> first_frame);
+  // A relative estimate of decode(k)'s work (core/parallel.h's costs).
+  double cost(uint32_t k, uint32_t vertex_count) const;
+  bool decode(uint32_t k, const CodingGraph& graph);
+  // The error of the first stream that failed (LF, then HF by level).
+  Status status() const;
+};
+StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_t> bytes, const FileHeader& header,
+                                                          uint32_t expected_index,
+                                                          std::span<const uint8_t> previous_labels,
+                                                          const CodingGraph& graph, DecodeDepth depth);
 
 // Whether a chunk's LF stream refers to frame 0 of its GOF (so decoding it
 // needs the chunks before).

@@ -44,4 +44,62 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
   return ok;
 }
 
+#if !defined(__EMSCRIPTEN__)
+struct WorkerPool::Threads {
+  std::vector<std::thread> list;
+};
+
+std::unique_ptr<WorkerPool> WorkerPool::create(size_t threads) {
+  if (threads == 0) return nullptr;
+  std::unique_ptr<WorkerPool> pool(new WorkerPool());
+  pool->threads_ = std::make_unique<Threads>();
+  try {
+    for (size_t t = 0; t < threads; ++t) pool->threads_->list.emplace_back([p = pool.get()] { p->work(); });
+  } catch (...) {
+    // No thread to be had: what started is used, or none.
+  }
+  pool->thread_count_ = pool->threads_->list.size();
+  if (pool->thread_count_ == 0) return nullptr;
+  return pool;
+}
+
+WorkerPool::~WorkerPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+    jobs_.clear();
+  }
+  wake_.notify_all();
+  for (auto& t : threads_->list) t.join();
+}
+
+void WorkerPool::submit(std::function<void()> job) {
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  wake_.notify_one();
+}
+
+void WorkerPool::work() {
+  for (;;) {
+    std::function<void()> job;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
+      if (stop_) return;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+    }
+    job();
+  }
+}
+#else
+struct WorkerPool::Threads {};
+std::unique_ptr<WorkerPool> WorkerPool::create(size_t) { return nullptr; }
+WorkerPool::~WorkerPool() = default;
+void WorkerPool::submit(std::function<void()> job) { job(); }
+void WorkerPool::work() {}
+#endif
+
 }  // namespace meshseq

@@ -2,7 +2,12 @@
 // decode independently). Without threads (the WASM build) they run in turn.
 #pragma once
 
+#include <condition_variable>
+#include <cstddef>
+#include <deque>
 #include <functional>
+#include <memory>
+#include <mutex>
 #include <span>
 #include <vector>
 
@@ -13,5 +18,32 @@ namespace meshseq {
 // start first: the longest-processing-time-first rule, which keeps the
 // threads' loads even when the tasks differ in size.
 bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs = {});
+
+// Long-lived worker threads that run submitted jobs in submission order (the
+// decoder's pipeline across GOFs). Jobs must not throw. The destructor drops
+// the jobs not started and waits for the running ones. Without threads (the
+// WASM build, or none to be had) create() returns null: run the work inline.
+class WorkerPool {
+ public:
+  static std::unique_ptr<WorkerPool> create(size_t threads);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  void submit(std::function<void()> job);
+  size_t threads() const { return thread_count_; }
+
+ private:
+  WorkerPool() = default;
+  void work();
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> jobs_;
+  [[maybe_unused]] bool stop_ = false;
+  size_t thread_count_ = 0;
+  struct Threads;
+  std::unique_ptr<Threads> threads_;
+};
 
 }  // namespace meshseq
