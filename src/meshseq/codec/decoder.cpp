@@ -294,7 +294,8 @@ std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<c
     return p;
   }
   p->bytes = std::move(*bytes);
-  auto d = start_gof_decoding(p->bytes, header_, g, labels_before, graph_, DecodeDepth::kAll);
+  auto d = start_gof_decoding(p->bytes, header_, g, labels_before, graph_, DecodeDepth::kAll, std::move(spare_q_));
+  spare_q_.clear();
   if (!d.ok()) {
     p->status = std::move(d).take_status().context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
     return p;
@@ -396,9 +397,12 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   const GofPayload& payload = p->decoding->payload;
   labels_ = p->labels;
   labels_for_ = g;
-  frames_.assign((size_t{layout.frames} + 1) * stride, 0.0f);
+  // Every frame is written (without a look-ahead the last is not used).
+  frames_.resize((size_t{layout.frames} + 1) * stride);
   reconstruct_gof(layout, payload, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame),
                   frames_);
+  // Its quantized values' buffer serves the GOF after next.
+  spare_q_ = std::move(p->decoding->payload.q);
   if (layout.has_lookahead) {
     first_frame_.assign(frames_.end() - static_cast<std::ptrdiff_t>(stride), frames_.end());
     first_frame_for_ = g + 1;

@@ -290,9 +290,11 @@ std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout
 StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_t> bytes, const FileHeader& header,
                                                           uint32_t expected_index,
                                                           std::span<const uint8_t> previous_labels,
-                                                          const CodingGraph& graph, DecodeDepth depth) {
+                                                          const CodingGraph& graph, DecodeDepth depth,
+                                                          std::vector<int32_t> storage) {
   const std::span<const uint32_t> order = graph.order;
   auto d = std::make_unique<GofDecoding>();
+  d->payload.q = std::move(storage);
   d->spatial = header.profile != Profile::kPaper;
   GofPayload& g = d->payload;
   ByteReader r(bytes);

@@ -110,10 +110,13 @@ struct GofDecoding {
   // The error of the first stream that failed (LF, then HF by level).
   Status status() const;
 };
+// `storage`: a buffer for payload.q whose capacity is reused (from an
+// earlier GOF), or empty.
 StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_t> bytes, const FileHeader& header,
                                                           uint32_t expected_index,
                                                           std::span<const uint8_t> previous_labels,
-                                                          const CodingGraph& graph, DecodeDepth depth);
+                                                          const CodingGraph& graph, DecodeDepth depth,
+                                                          std::vector<int32_t> storage = {});
 
 // Whether a chunk's LF stream refers to frame 0 of its GOF (so decoding it
 // needs the chunks before).

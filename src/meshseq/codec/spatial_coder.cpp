@@ -35,8 +35,7 @@ constexpr std::array<double, 1025> make_inverses() {
 }
 constexpr auto kInverse = make_inverses();
 [[gnu::always_inline]] inline int64_t mean_of(int64_t sum, uint32_t n) {
-  if (n == 1) return sum;
-  if (n >= kInverse.size()) return round_div(sum, n);
+  if (n >= kInverse.size()) [[unlikely]] return round_div(sum, n);
   const double q = static_cast<double>(sum) * kInverse[n];
   return static_cast<int64_t>(q >= 0 ? q + 0.5 : q - 0.5);
 }
@@ -171,6 +170,50 @@ inline __attribute__((always_inline)) int64_t predict_axis(Predictor p, int a, c
   return base + (h >= 0 ? (h + 1) >> 1 : -((1 - h) >> 1));
 }
 
+// Every predictor but kPrevious as one formula, for frames whose axes mix
+// predictors (a third of the HF frames): with T = 1 for the temporal
+// predictors (values less the reference), m the neighbours' mean and q the
+// parallelogram (m where there is none), h = A m + B q rounded half away
+// from zero by halving: (A, B) = (0, 0) kZero, (2, 0) kMean, (0, 2)
+// kParallelogram, (1, 1) kMeanParallelogram (whose rounding this is). Equal
+// to predict_axis(), without its branches on the predictor.
+struct Weights {
+  int64_t a = 0, b = 0, t = 0;
+  bool zero = false;
+  static bool of(Predictor p, Weights* w) {
+    w->t = is_temporal(p) ? 1 : 0;
+    w->zero = p == Predictor::kZero;
+    switch (p) {
+      case Predictor::kZero: w->a = 0, w->b = 0; return true;
+      case Predictor::kMean:
+      case Predictor::kTemporalMean: w->a = 2, w->b = 0; return true;
+      case Predictor::kParallelogram:
+      case Predictor::kTemporalParallelogram: w->a = 0, w->b = 2; return true;
+      case Predictor::kMeanParallelogram: w->a = 1, w->b = 1; return true;
+      default: return false;
+    }
+  }
+};
+
+template <bool kReference>
+inline __attribute__((always_inline)) int64_t predict_weighted(const Weights& w, int a, const NeighbourSums& s, uint32_t n,
+                                                               const int32_t* cur, const int32_t* ref,
+                                                               const std::array<int32_t, 3>& t, uint32_t j, bool lf) {
+  const int64_t base = kReference ? w.t * value_at(ref, j, a) : 0;
+  if (n == 0) return w.zero ? 0 : (kReference && w.t ? base : (lf && j > 0 ? value_at(cur, j - 1, a) : 0));
+  const int64_t m = mean_of(kReference ? s.sum[a] - w.t * s.ref_sum[a] : s.sum[a], n);
+  int64_t q = m;
+  if (t[0] >= 0) {
+    auto at = [&](int32_t v) {
+      const int64_t x = value_at(cur, static_cast<uint32_t>(v), a);
+      return kReference ? x - w.t * value_at(ref, static_cast<uint32_t>(v), a) : x;
+    };
+    q = at(t[0]) + at(t[1]) - at(t[2]);
+  }
+  const int64_t h = w.a * m + w.b * q;
+  return base + (h >= 0 ? (h + 1) >> 1 : -((1 - h) >> 1));
+}
+
 // All three axes of position j at once. Equal to predict_value() axis by axis.
 inline void predict3(const Predictor chosen[3], const int32_t* cur, const int32_t* ref, const CodingGraph& g,
                      uint32_t j, bool lf, int64_t out[3]) {
@@ -187,6 +230,9 @@ inline void predict3(const Predictor chosen[3], const int32_t* cur, const int32_
   }
   for (int a = 0; a < 3; ++a) out[a] = predict_axis(chosen[a], a, s, n, cur, ref, g.parallelogram[j], j, lf);
 }
+
+// code_frame's predictor template argument for predict_weighted().
+constexpr int kWeighted = -2;
 
 // Residual contexts (see the header).
 constexpr int kBuckets = 8;
@@ -225,7 +271,7 @@ struct Contexts {
 struct Encoding {
   static constexpr bool kDecoding = false;
   RangeEncoder enc;
-  bool bit(BitModel& m, int& b) {
+  [[gnu::always_inline]] bool bit(BitModel& m, int& b) {
     enc.encode(m, b);
     return true;
   }
@@ -242,7 +288,7 @@ struct Encoding {
 struct Decoding {
   static constexpr bool kDecoding = true;
   RangeDecoder dec;
-  bool bit(BitModel& m, int& b) {
+  [[gnu::always_inline]] bool bit(BitModel& m, int& b) {
     b = dec.decode(m);
     return true;
   }
@@ -294,7 +340,11 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
     }
     // The positions of the frame: a loop per combination of neighbour sums
     // and, for the common combinations of predictors, per predictors, so
-    // that the inner loop tests neither (P < 0: the frame's own, at run time).
+    // that the inner loop tests neither (P = kWeighted: predict_weighted()
+    // with the frame's weights; P = -1: the frame's own, at run time).
+    Weights weights[3];
+    bool weighted = true;
+    for (int a = 0; a < 3; ++a) weighted &= Weights::of(chosen[a], &weights[a]);
     auto code_frame = [&]<bool kValues, bool kReference, int P0, int P1, int P2>() -> bool {
       for (uint32_t j = 0; j < n; ++j) {
         const uint32_t* nb_begin = g.neighbours.data() + g.offsets[j];
@@ -311,9 +361,13 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
         int64_t pred[3], r[3] = {0, 0, 0};
         {
           const auto& t = g.parallelogram[j];
-          pred[0] = predict_axis(P0 < 0 ? chosen[0] : static_cast<Predictor>(P0), 0, sums, count, cur, ref, t, j, lf);
-          pred[1] = predict_axis(P1 < 0 ? chosen[1] : static_cast<Predictor>(P1), 1, sums, count, cur, ref, t, j, lf);
-          pred[2] = predict_axis(P2 < 0 ? chosen[2] : static_cast<Predictor>(P2), 2, sums, count, cur, ref, t, j, lf);
+          if constexpr (P0 == kWeighted) {
+            for (int a = 0; a < 3; ++a) pred[a] = predict_weighted<kReference>(weights[a], a, sums, count, cur, ref, t, j, lf);
+          } else {
+            pred[0] = predict_axis(P0 < 0 ? chosen[0] : static_cast<Predictor>(P0), 0, sums, count, cur, ref, t, j, lf);
+            pred[1] = predict_axis(P1 < 0 ? chosen[1] : static_cast<Predictor>(P1), 1, sums, count, cur, ref, t, j, lf);
+            pred[2] = predict_axis(P2 < 0 ? chosen[2] : static_cast<Predictor>(P2), 2, sums, count, cur, ref, t, j, lf);
+          }
         }
         if constexpr (!Coder::kDecoding) {
           // spatial_quantize() put every value on the grid around its prediction.
@@ -378,7 +432,7 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
             if constexpr (Coder::kDecoding) r[axis] = negative ? -(int64_t{m1} + 1) : int64_t{m1} + 1;
           }
         }
-        mag3[j] = std::min<uint32_t>(magnitude(r[0]) + magnitude(r[1]) + magnitude(r[2]), 1u << 16);
+        mag3[j] = any ? std::min<uint32_t>(magnitude(r[0]) + magnitude(r[1]) + magnitude(r[2]), 1u << 16) : 0;
         for (int axis = 0; axis < 3; ++axis) {
           res[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(r[axis]);
           if constexpr (Coder::kDecoding) {
@@ -406,6 +460,10 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
       ok = code_frame.template operator()<true, true, 5, 5, 5>();
     } else if (same(6, 6, 6)) {
       ok = code_frame.template operator()<true, true, 6, 6, 6>();
+    } else if (weighted && needs.reference) {
+      ok = code_frame.template operator()<true, true, kWeighted, kWeighted, kWeighted>();
+    } else if (weighted && needs.values) {
+      ok = code_frame.template operator()<true, false, kWeighted, kWeighted, kWeighted>();
     } else if (!needs.values) {
       ok = code_frame.template operator()<false, false, -1, -1, -1>();
     } else if (needs.reference) {
