@@ -27,13 +27,24 @@ data=${MESHSEQ_DATA_DIR:-../shared/data}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# best_of N CMD...: prints "seconds maxrss_kib" of the fastest run.
+# best_of N CMD...: prints "seconds maxrss_kib" of the fastest run. With
+# FRESH=PATH, PATH is removed before each run: the decodes write a new file
+# rather than replace one, because ext4 (auto_da_alloc) starts the writeback
+# of a file renamed over an existing one inside rename(), which adds 20 ms
+# for samba's 21 MB, a cost of the file system, not of the decoder.
 best_of() {
   local n=$1; shift
   local best="" rss=""
   for _ in $(seq "$n"); do
-    /usr/bin/time -f "%e %M" -o "$work/time" "$@" >/dev/null 2>&1
-    read -r s m < "$work/time"
+    [ -n "${FRESH:-}" ] && rm -f "$FRESH"
+    # Wall time to the microsecond (GNU time's %e has 10 ms steps), memory
+    # from GNU time; the whole process either way.
+    local t0=$EPOCHREALTIME
+    /usr/bin/time -f "%M" -o "$work/time" "$@" >/dev/null 2>&1
+    local t1=$EPOCHREALTIME
+    local s m
+    s=$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f", b - a }')
+    read -r m < "$work/time"
     if [ -z "$best" ] || awk "BEGIN{exit !($s < $best)}"; then best=$s; rss=$m; fi
   done
   echo "$best $rss"
@@ -48,9 +59,9 @@ for s in "${seqs[@]}"; do
   for p in default paper; do
     read -r es em < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/x.msq" -y --kg "$kg" --profile "$p" -r "$work/r.json")
     read -r qs _ < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/q.msq" -y --quality "$quality" --profile "$p")
-    read -r ds dm < <(best_of "$runs" "$bin" decode -i "$work/x.msq" -o "$work/x.pc2" -y)
+    read -r ds dm < <(FRESH="$work/x.pc2" best_of "$runs" "$bin" decode -i "$work/x.msq" -o "$work/x.pc2")
     read -r bpvf kgv < <(python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print("%.3f %.3f" % (j["bpvf"], j["kg_error_percent"]))' "$work/r.json")
     awk -v s="$s" -v p="$p" -v b="$bpvf" -v k="$kgv" -v es="$es" -v qs="$qs" -v em="$em" -v ds="$ds" -v dm="$dm" -v vf="$vf" \
-      'BEGIN { printf "| %s | %s | %s | %s | %.2f | %.1f | %.1f | %.0f | %.2f | %.1f | %.0f |\n", s, p, b, k, es, vf/es/1e6, vf/qs/1e6, em/1024, ds, vf/ds/1e6, dm/1024 }'
+      'BEGIN { printf "| %s | %s | %s | %s | %.2f | %.1f | %.1f | %.0f | %.3f | %.1f | %.0f |\n", s, p, b, k, es, vf/es/1e6, vf/qs/1e6, em/1024, ds, vf/ds/1e6, dm/1024 }'
   done
 done
