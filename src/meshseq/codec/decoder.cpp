@@ -231,13 +231,16 @@ void Decoder::cancel_pipeline() {
 void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
   pool_->submit([this, p, k] {
     bool ok = false, out_of_memory = false, ran = false;
+    std::unique_ptr<SpatialScratch> scratch;
     {
       std::lock_guard lock(pipeline_mutex_);
       ran = !p->cancelled;
+      if (!spare_scratch_.empty()) scratch = std::move(spare_scratch_.back()), spare_scratch_.pop_back();
     }
     if (ran) {
       try {
-        ok = p->decoding->decode(k, graph_);
+        if (!scratch) scratch = std::make_unique<SpatialScratch>();
+        ok = p->decoding->decode(k, graph_, scratch.get());
       } catch (...) {
         // bad_alloc or length_error: no exception may leave a worker.
         out_of_memory = true;
@@ -279,6 +282,13 @@ void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
       }
     }
     if (out_of_memory) p->out_of_memory = true;
+    if (scratch) {
+      try {
+        spare_scratch_.push_back(std::move(scratch));
+      } catch (...) {
+        // Not kept: the next job makes its own.
+      }
+    }
     --p->remaining;
     pipeline_changed_.notify_all();
   });

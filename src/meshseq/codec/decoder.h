@@ -120,6 +120,7 @@ class Decoder final : public FrameSource {
   std::condition_variable pipeline_changed_;
   std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
   std::vector<int32_t> spare_q_;                  // a done GOF's buffer, reused
+  std::vector<std::unique_ptr<SpatialScratch>> spare_scratch_;  // the jobs', reused
   bool pool_tried_ = false;
   std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes
 };

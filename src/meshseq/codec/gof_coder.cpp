@@ -405,10 +405,10 @@ double GofDecoding::cost(uint32_t k, uint32_t vertex_count) const {
   return 5.0 * static_cast<double>(streams[k].size()) + static_cast<double>(frame_count) * vertex_count;
 }
 
-bool GofDecoding::decode(uint32_t k, const CodingGraph& graph) {
+bool GofDecoding::decode(uint32_t k, const CodingGraph& graph, SpatialScratch* scratch) {
   const size_t stride = payload.q.size() / (size_t{layout.frames} + 1);
   if (spatial) {
-    ok[k] = decode_spatial(streams[k], frames[k], graph, k == 0);
+    ok[k] = decode_spatial(streams[k], frames[k], graph, k == 0, scratch);
   } else if (k == 0) {
     ok[k] = decode_lf_frames(streams[k], payload.q, stride, chunk_lf_frames(layout, payload.index == 0), graph.order);
   } else {

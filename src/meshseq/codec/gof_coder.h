@@ -106,7 +106,7 @@ struct GofDecoding {
   void set_first_frame(std::span<const float> first_frame);
   // A relative estimate of decode(k)'s work (core/parallel.h's costs).
   double cost(uint32_t k, uint32_t vertex_count) const;
-  bool decode(uint32_t k, const CodingGraph& graph);
+  bool decode(uint32_t k, const CodingGraph& graph, SpatialScratch* scratch = nullptr);
   // The error of the first stream that failed (LF, then HF by level).
   Status status() const;
 };

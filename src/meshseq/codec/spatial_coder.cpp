@@ -302,8 +302,10 @@ struct Decoding {
 // Position-layout buffers of a stream: the current frame, the previous one
 // (the reference of the next), and the given reference of the first.
 struct StreamBuffers {
-  explicit StreamBuffers(size_t n) : cur(3 * n), prev(3 * n), first_ref(3 * n) {}
-  std::vector<int32_t> cur, prev, first_ref;
+  StreamBuffers(size_t n, SpatialScratch& s) : cur(s.cur), prev(s.prev), first_ref(s.first_ref) {
+    cur.assign(3 * n, 0), prev.assign(3 * n, 0), first_ref.assign(3 * n, 0);
+  }
+  std::vector<int32_t>&cur, &prev, &first_ref;
   // The reference of frame k of `frames` in position layout, or null.
   const int32_t* ref_of(std::span<const SpatialFrame> frames, size_t k, const CodingGraph& g) {
     if (!frames[k].ref) return nullptr;
@@ -315,14 +317,17 @@ struct StreamBuffers {
 
 // The residuals of one stream, coded (encoder) or decoded into the frames.
 template <typename Coder>
-bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const CodingGraph& g, bool lf) {
+bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const CodingGraph& g, bool lf,
+                 SpatialScratch& scratch) {
   const uint32_t n = static_cast<uint32_t>(g.order.size());
   auto ctx = std::make_unique<Contexts>();
-  StreamBuffers buf(n);
+  StreamBuffers buf(n, scratch);
   // Residuals of the current and previous frame, by position and axis, and
   // their magnitudes summed over the axes (clamped), by position.
-  std::vector<int32_t> res(3 * size_t{n}, 0), prev_res(3 * size_t{n}, 0);
-  std::vector<uint32_t> mag3(n, 0), prev_mag3(n, 0);
+  std::vector<int32_t>&res = scratch.res, &prev_res = scratch.prev_res;
+  std::vector<uint32_t>&mag3 = scratch.mag3, &prev_mag3 = scratch.prev_mag3;
+  res.assign(3 * size_t{n}, 0), prev_res.assign(3 * size_t{n}, 0);
+  mag3.assign(n, 0), prev_mag3.assign(n, 0);
   bool have_prev = false;
   for (size_t k = 0; k < frames.size(); ++k) {
     const SpatialFrame& f = frames[k];
@@ -522,7 +527,8 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
   const uint32_t n = static_cast<uint32_t>(g.order.size());
   const std::span<const Predictor> candidates =
       lf ? std::span<const Predictor>(kLfCandidates) : std::span<const Predictor>(kHfCandidates);
-  StreamBuffers buf(n);
+  SpatialScratch scratch;
+  StreamBuffers buf(n, scratch);
   // The unquantized values on the fixed-point grid (position layout), for
   // choosing predictors, and the inputs in position layout.
   std::vector<int32_t> approx(3 * size_t{n}), approx_prev;
@@ -593,14 +599,16 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
 
 std::vector<uint8_t> encode_spatial(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf) {
   Encoding e;
-  code_stream(e, frames, graph, lf);
+  SpatialScratch scratch;
+  code_stream(e, frames, graph, lf, scratch);
   return e.enc.finish();
 }
 
 bool decode_spatial(std::span<const uint8_t> bytes, std::span<const SpatialFrame> frames, const CodingGraph& graph,
-                    bool lf) {
+                    bool lf, SpatialScratch* scratch) {
   Decoding d{RangeDecoder(bytes)};
-  return code_stream(d, frames, graph, lf) && d.dec.finished_exactly();
+  SpatialScratch own;
+  return code_stream(d, frames, graph, lf, scratch ? *scratch : own) && d.dec.finished_exactly();
 }
 
 }  // namespace meshseq::codec

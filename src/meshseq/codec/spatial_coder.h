@@ -81,9 +81,16 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
 // Codes quantized frames (their values and predictors) / decodes them.
 // Decoding fails (false) on corrupt or truncated data, never reads out of
 // bounds, and yields values within +-kMaxSpatialValue.
+// `scratch`: working buffers kept from one stream to the next (the
+// decoder's pipeline keeps a few: allocating and clearing them per stream
+// costs page faults), or null for buffers of this call's own.
+struct SpatialScratch {
+  std::vector<int32_t> cur, prev, first_ref, res, prev_res;
+  std::vector<uint32_t> mag3, prev_mag3;
+};
 std::vector<uint8_t> encode_spatial(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf);
 bool decode_spatial(std::span<const uint8_t> bytes, std::span<const SpatialFrame> frames, const CodingGraph& graph,
-                    bool lf);
+                    bool lf, SpatialScratch* scratch = nullptr);
 
 inline constexpr int64_t kMaxSpatialValue = int64_t{1} << 30;
 

@@ -107,17 +107,26 @@ Status copy_frames(FrameSource& source, FrameSink& sink) {
     const size_t stride = source.info().floats_per_frame();
     if (count > 1 && stride > 0 && std::thread::hardware_concurrency() > 1) {
       const size_t slots = std::clamp<size_t>((size_t{32} << 20) / (stride * sizeof(float)), 2, 64);
+      // Each side wakes the other once per `batch` frames, not per frame
+      // (a wake-up costs both threads a system call and a context switch).
+      const uint32_t batch = static_cast<uint32_t>(std::max<size_t>(1, slots / 4));
       std::vector<std::vector<float>> ring(slots, std::vector<float>(stride));
       std::mutex mutex;
       std::condition_variable changed;
       uint32_t produced = 0, consumed = 0;
-      bool stop = false;
+      bool stop = false, producer_waiting = false, consumer_waiting = false;
       Status read_status;
+      auto enough_produced = [&] { return stop || produced >= std::min(count, consumed + batch); };
+      auto enough_free = [&] { return stop || slots - (produced - consumed) >= batch; };
       auto produce = [&] {
         for (uint32_t k = 0; k < count; ++k) {
           {
             std::unique_lock lock(mutex);
-            changed.wait(lock, [&] { return stop || produced - consumed < slots; });
+            if (produced - consumed >= slots) {
+              producer_waiting = true;
+              changed.wait(lock, enough_free);
+              producer_waiting = false;
+            }
             if (stop) return;
           }
           // An exception may not leave the thread: no_throw turns it into a status.
@@ -129,7 +138,7 @@ Status copy_frames(FrameSource& source, FrameSink& sink) {
           } else {
             ++produced;
           }
-          changed.notify_all();
+          if (consumer_waiting && enough_produced()) changed.notify_all();
           if (stop) return;
         }
       };
@@ -144,15 +153,25 @@ Status copy_frames(FrameSource& source, FrameSink& sink) {
         for (uint32_t k = 0; k < count && write_status.ok(); ++k) {
           {
             std::unique_lock lock(mutex);
-            changed.wait(lock, [&] { return stop || produced > k; });
+            if (produced <= k && !stop) {
+              consumer_waiting = true;
+              changed.wait(lock, enough_produced);
+              consumer_waiting = false;
+            }
             if (produced <= k) break;  // the reader failed
           }
           write_status = no_throw("copy_frames", [&] { return sink.write_frame(ring[k % slots]); });
           std::lock_guard lock(mutex);
           ++consumed;
           if (!write_status.ok()) stop = true;
-          changed.notify_all();
+          if (producer_waiting && enough_free()) changed.notify_all();
         }
+        {
+          // The producer may wait for room that a failed write will not make.
+          std::lock_guard lock(mutex);
+          stop = stop || consumed < count;
+        }
+        changed.notify_all();
         producer->join();
         if (!read_status.ok()) return read_status;
         if (!write_status.ok()) return write_status;
