@@ -53,10 +53,13 @@ void gather(const int32_t* vertex_layout, const CodingGraph& g, int32_t* out) {
     out[3 * j] = v[0], out[3 * j + 1] = v[1], out[3 * j + 2] = v[2];
   }
 }
+// In vertex order: the writes go in sequence to `out` (a frame of the GOF's
+// buffer, not in cache), the reads at random from the frame just coded
+// (in cache); the other way round costs a tenth of the decoding time.
 void scatter(const int32_t* position_layout, const CodingGraph& g, int32_t* out) {
-  for (size_t j = 0; j < g.order.size(); ++j) {
-    int32_t* v = out + 3 * size_t{g.order[j]};
-    v[0] = position_layout[3 * j], v[1] = position_layout[3 * j + 1], v[2] = position_layout[3 * j + 2];
+  for (size_t i = 0; i < g.position.size(); ++i) {
+    const int32_t* v = position_layout + 3 * size_t{g.position[i]};
+    out[3 * i] = v[0], out[3 * i + 1] = v[1], out[3 * i + 2] = v[2];
   }
 }
 
@@ -438,14 +441,17 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
           }
         }
         mag3[j] = any ? std::min<uint32_t>(magnitude(r[0]) + magnitude(r[1]) + magnitude(r[2]), 1u << 16) : 0;
+        // Out of range: |v| > kMaxSpatialValue, one test for the three axes.
+        uint64_t out_of_range = 0;
         for (int axis = 0; axis < 3; ++axis) {
           res[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(r[axis]);
           if constexpr (Coder::kDecoding) {
             const int64_t v = pred[axis] + r[axis] * kFractionOne;
-            if (v > kMaxSpatialValue || v < -kMaxSpatialValue) return false;
+            out_of_range |= static_cast<uint64_t>(v + kMaxSpatialValue) > uint64_t{2 * kMaxSpatialValue};
             cur[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(v);
           }
         }
+        if (out_of_range) return false;
       }
       return true;
     };
