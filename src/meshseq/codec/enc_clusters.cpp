@@ -1,11 +1,14 @@
 #include "meshseq/codec/enc_clusters.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 
 #include "meshseq/codec/coefficient_coder.h"
+#include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {
 namespace {
@@ -53,6 +56,23 @@ double distance_sq(const float* a, const double* b, size_t dims) {
   return s;
 }
 
+// The squared distances from `a` to k centres stored transposed (centre c's
+// coordinate d at t[d * k + c]); K = k known at compile time, or 0.
+template <size_t K>
+void squared_distances(const float* a, const double* t, size_t dims, double* out, size_t k = K) {
+  constexpr size_t kLanes = K ? K : 64;
+  double s[kLanes] = {};
+  for (size_t d = 0; d < dims; ++d) {
+    const double x = a[d];
+    const double* row = t + d * k;
+    for (size_t c = 0; c < (K ? K : k); ++c) {
+      const double e = x - row[c];
+      s[c] += e * e;
+    }
+  }
+  for (size_t c = 0; c < (K ? K : k); ++c) out[c] = s[c];
+}
+
 }  // namespace
 
 std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t stride,
@@ -92,25 +112,55 @@ std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t 
   // Lloyd iterations until the labels stop changing.
   std::vector<double> sum(k * dims);
   std::vector<size_t> members(k);
+  std::vector<double> transposed(dims * k);  // centre[c][d] at [d][c]
   for (int iteration = 0; iteration < 20; ++iteration) {
     bool changed = iteration == 0;
     std::vector<double> nearest(vertices);
-    for (size_t i = 0; i < vertices; ++i) {
-      double bd = std::numeric_limits<double>::infinity();
-      uint8_t bl = 0;
-      for (size_t c = 0; c < k; ++c) {
-        const double dd = distance_sq(&feat[i * dims], &centre[c * dims], dims);
-        if (dd < bd) bd = dd, bl = static_cast<uint8_t>(c);
-      }
-      nearest[i] = bd;
-      if (bl != label[i]) label[i] = bl, changed = true;
+    for (size_t c = 0; c < k; ++c) {
+      for (size_t d = 0; d < dims; ++d) transposed[d * k + c] = centre[c * dims + d];
     }
+    // The assignment, in two halves at once (each vertex on its own: the
+    // same labels with any split).
+    std::atomic<bool> moved{false};
+    auto assign = [&](size_t begin, size_t end) {
+      double dist[64];
+      bool any = false;
+      for (size_t i = begin; i < end; ++i) {
+        // The distances to every centre at once (a vector lane per centre),
+        // each summed over d in order: equal to distance_sq() bit for bit.
+        if (k == 4) {
+          squared_distances<4>(&feat[i * dims], transposed.data(), dims, dist);
+        } else {
+          squared_distances<0>(&feat[i * dims], transposed.data(), dims, dist, k);
+        }
+        double bd = std::numeric_limits<double>::infinity();
+        uint8_t bl = 0;
+        for (size_t c = 0; c < k; ++c) {
+          if (dist[c] < bd) bd = dist[c], bl = static_cast<uint8_t>(c);
+        }
+        nearest[i] = bd;
+        if (bl != label[i]) label[i] = bl, any = true;
+      }
+      if (any) moved = true;
+      return true;
+    };
+    const size_t half = vertices / 2;
+    std::vector<std::function<bool()>> halves = {[&] { return assign(0, half); },
+                                                 [&] { return assign(half, vertices); }};
+    if (vertices >= 4096) {
+      run_all(halves);
+    } else {
+      assign(0, vertices);
+    }
+    changed = changed || moved;
     if (!changed) break;
     std::fill(sum.begin(), sum.end(), 0.0);
     std::fill(members.begin(), members.end(), 0);
     for (size_t i = 0; i < vertices; ++i) {
       ++members[label[i]];
-      for (size_t d = 0; d < dims; ++d) sum[label[i] * dims + d] += feat[i * dims + d];
+      double* row = &sum[label[i] * dims];
+      const float* x = &feat[i * dims];
+      for (size_t d = 0; d < dims; ++d) row[d] += x[d];
     }
     for (size_t c = 0; c < k; ++c) {
       if (members[c] == 0) {
