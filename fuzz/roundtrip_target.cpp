@@ -22,16 +22,6 @@ namespace {
 
 using namespace meshseq::codec;
 
-class MemorySink final : public FrameSink {
- public:
-  Status write_frame(std::span<const float> xyz) override {
-    frames.insert(frames.end(), xyz.begin(), xyz.end());
-    return {};
-  }
-  Status finish() override { return {}; }
-  std::vector<float> frames;
-};
-
 struct Case {
   Sequence sequence;
   EncoderOptions options;

@@ -54,7 +54,14 @@ Handle* msq_open(uint8_t* bytes, uint32_t size, const char* name) {
   h->size = size;
   auto source = std::make_unique<meshseq::MemoryByteSource>(std::span<const uint8_t>(bytes, size),
                                                             name != nullptr ? name : "input.msq");
-  auto decoder = Decoder::open(std::move(source));
+  // WASM memory is at most 4 GB (build_wasm.sh) and this build has no C++
+  // exceptions, so an allocation that fails cannot become a Status: the
+  // limits keep what a hostile header can ask for well inside it (the
+  // native default allows a 4 GB GOF).
+  meshseq::codec::DecoderLimits limits;
+  limits.max_gof_bytes = uint64_t{1} << 30;
+  limits.max_vertices = 1u << 24;
+  auto decoder = Decoder::open(std::move(source), limits);
   if (!decoder.ok()) {
     last_error() = decoder.status().message();
     return nullptr;

@@ -13,20 +13,7 @@
 namespace meshseq::codec {
 namespace {
 
-// Collects frames in memory.
-class CollectSink final : public FrameSink {
- public:
-  Status write_frame(std::span<const float> xyz) override {
-    frames.insert(frames.end(), xyz.begin(), xyz.end());
-    return {};
-  }
-  Status finish() override {
-    finished = true;
-    return {};
-  }
-  std::vector<float> frames;
-  bool finished = false;
-};
+using testing::CollectSink;
 
 std::vector<float> decode_all(std::span<const uint8_t> bytes, Decoder** out = nullptr) {
   auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "test.msq"));

@@ -72,6 +72,22 @@ class FrameSink {
   virtual Status finish() = 0;
 };
 
+// A sink that keeps every frame written to it in memory, back to back
+// (tests, the fuzz targets, callers that want the frames).
+class MemorySink final : public FrameSink {
+ public:
+  Status write_frame(std::span<const float> xyz) override {
+    frames.insert(frames.end(), xyz.begin(), xyz.end());
+    return {};
+  }
+  Status finish() override {
+    finished = true;
+    return {};
+  }
+  std::vector<float> frames;
+  bool finished = false;
+};
+
 // An in-memory sequence (tests, the generated sample, small inputs) that is
 // also a FrameSource.
 struct Sequence {

@@ -57,14 +57,6 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes);
 Sequence make_wave_sequence(uint32_t nx, uint32_t ny, uint32_t frames, uint32_t seed = 1);
 
 // A sink that keeps every frame written to it, back to back.
-class CollectSink final : public FrameSink {
- public:
-  Status write_frame(std::span<const float> xyz) override {
-    frames.insert(frames.end(), xyz.begin(), xyz.end());
-    return {};
-  }
-  Status finish() override { return {}; }
-  std::vector<float> frames;
-};
+using CollectSink = MemorySink;
 
 }  // namespace meshseq::testing
