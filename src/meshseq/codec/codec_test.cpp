@@ -287,6 +287,31 @@ TEST(Codec, PipelinedDecodingEqualsGofByGofDecoding) {
   }
 }
 
+// Tiny GOFs make the jobs of one GOF and the set-up of the next overlap in
+// every possible way: the LF job of GOF g hands frame 0 to GOF g + 1 whether
+// it finishes before or after g + 1 is set up (a lost hand-over once left
+// the paper profile's frame 0 at zero and hung the default profile).
+TEST(Codec, PipelinedDecodingOfTinyGofsIsExactEveryTime) {
+  Sequence s = testing::make_wave_sequence(3, 4, 41);
+  for (Profile profile : {Profile::kDefault, Profile::kPaper}) {
+    auto src = make_memory_source(s);
+    std::vector<uint8_t> bytes;
+    EncoderOptions o;
+    o.gof = 2;
+    o.levels = 1;
+    o.profile = profile;
+    ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
+    std::vector<uint32_t> in_order(41);
+    std::iota(in_order.begin(), in_order.end(), 0u);
+    const auto clean = read_frames(*open_with_threads(bytes, 1), in_order);
+    int wrong = 0;
+    for (int run = 0; run < 400 && wrong == 0; ++run) {
+      wrong += read_frames(*open_with_threads(bytes, 2), in_order) != clean;
+    }
+    EXPECT_EQ(wrong, 0) << (profile == Profile::kPaper ? "paper" : "default");
+  }
+}
+
 }  // namespace
 }  // namespace meshseq::codec
 

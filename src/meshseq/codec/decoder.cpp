@@ -249,7 +249,15 @@ void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
     std::vector<float> lookahead;
     std::shared_ptr<Pending> next;
     if (k == 0) {
+      // lf_done and the link to the next GOF are read and written in one
+      // step, which start_pending() matches under the same lock: either it
+      // sees the LF done and takes frame 0 itself, or it has linked `next`
+      // before this reads it. (Marking the LF done only later lost the
+      // hand-over when the next GOF linked itself in between: its frame 0
+      // stayed unknown.)
       std::unique_lock lock(pipeline_mutex_);
+      p->lf_done = ok;
+      p->lf_failed = !ok;
       next = p->next.lock();
       lock.unlock();
       if (ok && next) {
@@ -262,8 +270,6 @@ void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
     }
     std::lock_guard lock(pipeline_mutex_);
     if (k == 0) {
-      p->lf_done = ok;
-      p->lf_failed = !ok;
       if (next && !next->cancelled && next->status.ok() && !next->first_frame_known) {
         if (ok) {
           next->first_frame = std::move(lookahead);
