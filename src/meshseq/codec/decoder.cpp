@@ -5,6 +5,8 @@
 #include <numeric>
 #include <thread>
 
+#include "meshseq/core/huge_pages.h"
+
 namespace meshseq::codec {
 
 // A GOF of the pipeline. Set at creation (then read-only): g, status (of
@@ -414,6 +416,7 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   labels_ = p->labels;
   labels_for_ = g;
   // Every frame is written (without a look-ahead the last is not used).
+  reserve_huge(frames_, (size_t{layout.frames} + 1) * stride);
   frames_.resize((size_t{layout.frames} + 1) * stride);
   reconstruct_gof(layout, payload, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame),
                   frames_);
@@ -458,6 +461,7 @@ StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
     if (p->cluster_mode == ClusterMode::kNew) labels_ = std::move(p->labels);
     if (p->cluster_mode == ClusterMode::kSingle) labels_.clear();
     labels_for_ = g;
+    reserve_huge(frames_, (size_t{layout.frames} + 1) * stride);
     frames_.assign((size_t{layout.frames} + 1) * stride, 0.0f);
     reconstruct_gof(layout, *p, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(first_frame_),
                     frames_);
@@ -480,6 +484,15 @@ Status Decoder::read_frame(uint32_t index, std::span<float> xyz) {
   const size_t local = index - g * header_.gof_size;
   std::copy_n(frames.begin() + static_cast<std::ptrdiff_t>(local * stride), stride, xyz.begin());
   return {};
+}
+
+StatusOr<std::span<const float>> Decoder::read_block(uint32_t index, uint32_t* first) {
+  if (index >= info_.frame_count) {
+    return InvalidArgument("{}: frame {} of {} requested", source_->name(), index, info_.frame_count);
+  }
+  const uint32_t g = index / header_.gof_size;
+  *first = g * header_.gof_size;
+  return decode_gof(g);
 }
 
 StatusOr<FileReport> Decoder::report() const {

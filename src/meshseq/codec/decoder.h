@@ -65,6 +65,8 @@ class Decoder final : public FrameSource {
   // The vertex order and neighbourhoods the geometry is coded in (tools and fuzz seeds).
   const CodingGraph& coding_graph() const { return graph_; }
   Status read_frame(uint32_t index, std::span<float> xyz) override;
+  // The frames of the GOF that holds frame `index` (decode_gof()).
+  StatusOr<std::span<const float>> read_block(uint32_t index, uint32_t* first) override;
 
   const FileHeader& header() const { return header_; }
   uint32_t gof_count() const { return header_.gof_count(); }

@@ -108,11 +108,16 @@ TEST(InputFile, ReportsTruncationWithOffset) {
 }
 
 
-// copy_frames reads and writes on two threads: frames arrive in order and
-// complete, and a failure on either side stops both and is returned.
+// copy_frames reads and writes on two threads, or writes a source's blocks
+// as they come: frames arrive in order and complete, and a failure on either
+// side stops both and is returned.
 class CountingSource final : public FrameSource {
  public:
-  CountingSource(uint32_t frames, uint32_t vertices, int64_t fail_at) : fail_at_(fail_at) {
+  // block > 0: the source also hands out blocks of that many frames (the
+  // last one shorter), as the decoder hands out GOFs; a block fails as a
+  // whole when it holds frame fail_at.
+  CountingSource(uint32_t frames, uint32_t vertices, int64_t fail_at, uint32_t block = 0)
+      : fail_at_(fail_at), block_(block) {
     info_.frame_count = frames;
     info_.vertex_count = vertices;
   }
@@ -123,10 +128,24 @@ class CountingSource final : public FrameSource {
     for (size_t i = 0; i < xyz.size(); ++i) xyz[i] = static_cast<float>(index * 1000 + i);
     return {};
   }
+  StatusOr<std::span<const float>> read_block(uint32_t index, uint32_t* first) override {
+    if (block_ == 0) return std::span<const float>();
+    *first = index / block_ * block_;
+    const uint32_t n = std::min(block_, info_.frame_count - *first);
+    buffer_.assign(size_t{n} * info_.floats_per_frame(), -1.0f);  // what a stale block would show
+    for (uint32_t k = 0; k < n; ++k) {
+      MESHSEQ_RETURN_IF_ERROR(read_frame(*first + k, std::span<float>(buffer_).subspan(k * info_.floats_per_frame(), info_.floats_per_frame())));
+    }
+    ++blocks_read;
+    return std::span<const float>(buffer_);
+  }
+  uint32_t blocks_read = 0;
 
  private:
   SequenceInfo info_;
   int64_t fail_at_;
+  uint32_t block_;
+  std::vector<float> buffer_;
 };
 
 class CollectingSink final : public FrameSink {
@@ -149,39 +168,51 @@ class CollectingSink final : public FrameSink {
 };
 
 TEST(CopyFrames, CopiesEveryFrameInOrder) {
-  // More frames than the ring holds (64), and a single frame.
-  for (uint32_t count : {1u, 2u, 200u}) {
-    CountingSource source(count, 5, -1);
-    CollectingSink sink(-1);
-    ASSERT_TRUE(copy_frames(source, sink).ok());
-    ASSERT_EQ(sink.frames.size(), count);
-    EXPECT_TRUE(sink.finished);
-    for (uint32_t k = 0; k < count; ++k) {
-      for (size_t i = 0; i < 15; ++i) ASSERT_EQ(sink.frames[k][i], static_cast<float>(k * 1000 + i));
+  // More frames than the ring holds (64), and a single frame; frame by frame
+  // and in blocks.
+  for (uint32_t block : {0u, 7u}) {
+    for (uint32_t count : {1u, 2u, 200u}) {
+      CountingSource source(count, 5, -1, block);
+      CollectingSink sink(-1);
+      ASSERT_TRUE(copy_frames(source, sink).ok());
+      ASSERT_EQ(sink.frames.size(), count);
+      EXPECT_TRUE(sink.finished);
+      EXPECT_EQ(source.blocks_read, block ? (count + block - 1) / block : 0) << count;
+      for (uint32_t k = 0; k < count; ++k) {
+        for (size_t i = 0; i < 15; ++i) ASSERT_EQ(sink.frames[k][i], static_cast<float>(k * 1000 + i));
+      }
     }
   }
 }
 
 TEST(CopyFrames, AReadFailureStopsTheCopyAndIsReturned) {
-  for (int64_t fail_at : {0, 1, 63, 64, 150}) {
-    CountingSource source(200, 4, fail_at);
-    CollectingSink sink(-1);
-    const Status s = copy_frames(source, sink);
-    EXPECT_EQ(s.code(), StatusCode::kCorrupt) << fail_at;
-    EXPECT_NE(s.message().find("unreadable"), std::string::npos);
-    EXPECT_EQ(sink.frames.size(), static_cast<size_t>(fail_at));
-    EXPECT_FALSE(sink.finished);
+  for (uint32_t block : {0u, 7u}) {
+    for (int64_t fail_at : {0, 1, 63, 64, 150}) {
+      CountingSource source(200, 4, fail_at, block);
+      CollectingSink sink(-1);
+      const Status s = copy_frames(source, sink);
+      EXPECT_EQ(s.code(), StatusCode::kCorrupt) << fail_at;
+      EXPECT_NE(s.message().find("unreadable"), std::string::npos);
+      // In blocks, the frames of the blocks before the failing one.
+      EXPECT_EQ(sink.frames.size(), static_cast<size_t>(block ? fail_at / block * block : fail_at));
+      EXPECT_FALSE(sink.finished);
+    }
   }
 }
 
 TEST(CopyFrames, AWriteFailureStopsTheReaderAndIsReturned) {
-  for (int64_t fail_at : {0, 5, 199}) {
-    CountingSource source(200, 4, -1);
-    CollectingSink sink(fail_at);
-    const Status s = copy_frames(source, sink);
-    EXPECT_EQ(s.code(), StatusCode::kIoError) << fail_at;
-    EXPECT_EQ(sink.frames.size(), static_cast<size_t>(fail_at));
-    EXPECT_FALSE(sink.finished);
+  for (uint32_t block : {0u, 7u}) {
+    for (int64_t fail_at : {0, 5, 199}) {
+      CountingSource source(200, 4, -1, block);
+      CollectingSink sink(fail_at);
+      const Status s = copy_frames(source, sink);
+      EXPECT_EQ(s.code(), StatusCode::kIoError) << fail_at;
+      EXPECT_EQ(sink.frames.size(), static_cast<size_t>(fail_at));
+      EXPECT_FALSE(sink.finished);
+      if (block) {
+        EXPECT_EQ(source.blocks_read, fail_at / block + 1) << "no block read past the failure";
+      }
+    }
   }
 }
 

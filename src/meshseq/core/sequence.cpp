@@ -99,6 +99,27 @@ StatusOr<Sequence> read_all(FrameSource& source) {
 
 Status copy_frames(FrameSource& source, FrameSink& sink) {
   return no_throw("copy_frames", [&]() -> Status {
+    const size_t floats = source.info().floats_per_frame();
+    if (source.info().frame_count > 0 && floats > 0) {
+      // A source of blocks (the decoder, which decodes the next block on its
+      // own threads meanwhile): its frames are written from its buffer.
+      uint32_t first = 0;
+      MESHSEQ_ASSIGN_OR_RETURN(std::span<const float> block, source.read_block(0, &first));
+      if (!block.empty()) {
+        for (uint32_t k = 0; k < source.info().frame_count;) {
+          if (k > 0) {
+            MESHSEQ_ASSIGN_OR_RETURN(block, source.read_block(k, &first));
+          }
+          if (first != k || block.empty() || block.size() % floats != 0) {
+            return Internal("copy_frames: block of frame {} starts at {}", k, first);
+          }
+          for (size_t at = 0; at < block.size() && k < source.info().frame_count; at += floats, ++k) {
+            MESHSEQ_RETURN_IF_ERROR(sink.write_frame(block.subspan(at, floats)));
+          }
+        }
+        return sink.finish();
+      }
+    }
 #if !defined(__EMSCRIPTEN__)
     // With a second core, frames are read (decoded) on one thread and written
     // on this one, through a ring of at most 64 frames or 32 MB, so memory

@@ -58,6 +58,14 @@ class FrameSource {
   // Fills `xyz` (3 * vertex_count floats) with frame `index` < frame_count.
   // Sources are random access; reading in increasing order is the fast path.
   virtual Status read_frame(uint32_t index, std::span<float> xyz) = 0;
+  // Sources that make frames in blocks (the .msq decoder: a GOF at a time)
+  // hand a block out without copying it: the frames of the block that holds
+  // frame `index`, back to back, from frame *first on; valid until the next
+  // call on the source. Without blocks (the default) an empty span, and
+  // copy_frames() reads frame by frame.
+  virtual StatusOr<std::span<const float>> read_block(uint32_t /*index*/, uint32_t* /*first*/) {
+    return std::span<const float>();
+  }
 };
 
 class FrameSink {
