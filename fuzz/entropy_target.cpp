@@ -139,7 +139,7 @@ void coefficient_decoders(Bytes& in) {
     GofPayload g;
     g.index = in.flag() ? 0 : 1;
     g.frames = frames;
-    g.q = q;
+    g.q.assign(q.begin(), q.end());
     g.steps.lf = {1.0f, 1.0f, 1.0f};
     g.steps.hf.assign(levels, {1.0f, 1.0f, 1.0f});
     const bool lf = levels == 0 || in.flag();

@@ -5,8 +5,6 @@
 #include <numeric>
 #include <thread>
 
-#include "meshseq/core/huge_pages.h"
-
 namespace meshseq::codec {
 
 // A GOF of the pipeline. Set at creation (then read-only): g, status (of
@@ -416,7 +414,6 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   labels_ = p->labels;
   labels_for_ = g;
   // Every frame is written (without a look-ahead the last is not used).
-  reserve_huge(frames_, (size_t{layout.frames} + 1) * stride);
   frames_.resize((size_t{layout.frames} + 1) * stride);
   reconstruct_gof(layout, payload, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame),
                   frames_);
@@ -461,7 +458,6 @@ StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
     if (p->cluster_mode == ClusterMode::kNew) labels_ = std::move(p->labels);
     if (p->cluster_mode == ClusterMode::kSingle) labels_.clear();
     labels_for_ = g;
-    reserve_huge(frames_, (size_t{layout.frames} + 1) * stride);
     frames_.assign((size_t{layout.frames} + 1) * stride, 0.0f);
     reconstruct_gof(layout, *p, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(first_frame_),
                     frames_);

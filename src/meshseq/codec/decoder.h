@@ -112,7 +112,7 @@ class Decoder final : public FrameSource {
 
   // State of the GOF decoded last.
   int64_t current_ = -1;
-  std::vector<float> frames_;        // (frames + 1) x 3V
+  HugeVector<float> frames_;         // (frames + 1) x 3V
   std::vector<uint8_t> labels_;      // labels in force for current_
   int64_t labels_for_ = -1;          // the GOF labels_ belongs to
   std::vector<float> first_frame_;   // frame 0 of GOF first_frame_for_
@@ -121,7 +121,7 @@ class Decoder final : public FrameSource {
   std::mutex pipeline_mutex_;
   std::condition_variable pipeline_changed_;
   std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
-  std::vector<int32_t> spare_q_;                  // a done GOF's buffer, reused
+  HugeVector<int32_t> spare_q_;                  // a done GOF's buffer, reused
   std::vector<std::unique_ptr<SpatialScratch>> spare_scratch_;  // the jobs', reused
   bool pool_tried_ = false;
   std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes

@@ -8,7 +8,6 @@
 #include "meshseq/codec/lifting.h"
 #include "meshseq/codec/spatial_coder.h"
 #include "meshseq/core/byte_io.h"
-#include "meshseq/core/huge_pages.h"
 #include "meshseq/core/parallel.h"
 #include "meshseq/entropy/integer_coder.h"
 
@@ -292,7 +291,7 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
                                                           uint32_t expected_index,
                                                           std::span<const uint8_t> previous_labels,
                                                           const CodingGraph& graph, DecodeDepth depth,
-                                                          std::vector<int32_t> storage) {
+                                                          HugeVector<int32_t> storage) {
   const std::span<const uint32_t> order = graph.order;
   auto d = std::make_unique<GofDecoding>();
   d->payload.q = std::move(storage);
@@ -382,7 +381,6 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
   }
   // The streams decode independently, into distinct frames.
   if (depth != DecodeDepth::kAll) d->streams.resize(1);
-  reserve_huge(g.q, (size_t{layout.frames} + 1) * stride);
   g.q.assign((size_t{layout.frames} + 1) * stride, 0);
   g.predictors.assign(size_t{layout.frames} + 1, Predictors{});
   d->ok.assign(d->streams.size(), 0);

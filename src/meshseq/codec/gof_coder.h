@@ -29,6 +29,7 @@
 #include "meshseq/codec/container.h"
 #include "meshseq/codec/gof_layout.h"
 #include "meshseq/codec/spatial_coder.h"
+#include "meshseq/core/huge_pages.h"
 #include "meshseq/core/status.h"
 
 namespace meshseq::codec {
@@ -53,7 +54,7 @@ struct GofPayload {
   // coefficients, LF frames LF values; entries the chunk does not carry are 0.
   // In units of step / 2^value_shift(header) (the default profile's spatial
   // DPCM keeps 1/16 step; the paper's coder whole steps).
-  std::vector<int32_t> q;
+  HugeVector<int32_t> q;
   // Default profile: the spatial predictor of each coded frame and axis, by
   // local frame.
   std::vector<Predictors> predictors;
@@ -116,7 +117,7 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
                                                           uint32_t expected_index,
                                                           std::span<const uint8_t> previous_labels,
                                                           const CodingGraph& graph, DecodeDepth depth,
-                                                          std::vector<int32_t> storage = {});
+                                                          HugeVector<int32_t> storage = {});
 
 // Whether a chunk's LF stream refers to frame 0 of its GOF (so decoding it
 // needs the chunks before).

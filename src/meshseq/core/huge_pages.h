@@ -1,29 +1,48 @@
-// Large buffers that a fresh process fills once (the decoder's GOF of
-// frames and of quantized values): on Linux, transparent huge pages are
-// asked for before the first write, so that filling 4 MB costs two page
-// faults instead of a thousand (under a hypervisor a fault costs about a
-// microsecond). Measured on samba (175 frames x 9971 vertices, 2 cores):
-// `meshseq decode` to PC2 105 -> 90 ms, page faults 5800 -> 3000. Where THP
-// is off ("never") or the platform has none (WASM), nothing changes.
+// Large buffers that a fresh process fills once per GOF (the quantized
+// values and the frames of a GOF, 1-10 MB): on Linux they are placed on 2 MB
+// boundaries and transparent huge pages are asked for before the first
+// write, so that filling 4 MB costs two page faults instead of a thousand
+// (under a hypervisor a fault costs about a microsecond, and a short decode
+// is mostly first touches). Measured on samba (175 frames x 9971 vertices,
+// 2 cores): `meshseq decode` to PC2 95 -> 76 ms, chicken 62 -> 53 ms (a
+// buffer of 1-2 MB is rounded up to one huge page: chicken's decode peaks
+// at 12.8 MB instead of 12.0). Where THP is off ("never") or there is no
+// such advice (WASM, other systems), these are plain allocations.
 #pragma once
 
 #include <cstddef>
+#include <new>
 #include <vector>
 
 namespace meshseq {
 
-// Advises huge pages for the 2 MB-aligned part of [p, p + bytes).
-void advise_huge_pages(void* p, size_t bytes);
+namespace detail {
+// At least `bytes` (rounded up to 2 MB at and above kHugeFrom), aligned and
+// advised; null when out of memory. Released with huge_free().
+void* huge_alloc(size_t bytes);
+void huge_free(void* p) noexcept;
+}  // namespace detail
 
-// Gives `v` capacity for n elements, advised as above when a new block is
-// needed (and not yet touched: its old elements are dropped, so call it
-// before assign() or resize(), never on values still wanted).
 template <typename T>
-void reserve_huge(std::vector<T>& v, size_t n) {
-  if (v.capacity() >= n) return;
-  std::vector<T>().swap(v);
-  v.reserve(n);
-  advise_huge_pages(v.data(), n * sizeof(T));
-}
+struct HugePageAllocator {
+  using value_type = T;
+  HugePageAllocator() = default;
+  template <typename U>
+  HugePageAllocator(const HugePageAllocator<U>&) {}  // NOLINT: converting, as allocators are
+  T* allocate(size_t n) {
+    if (n > static_cast<size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
+    void* p = detail::huge_alloc(n * sizeof(T));
+    if (!p) throw std::bad_alloc();
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, size_t) noexcept { detail::huge_free(p); }
+  template <typename U>
+  bool operator==(const HugePageAllocator<U>&) const {
+    return true;
+  }
+};
+
+template <typename T>
+using HugeVector = std::vector<T, HugePageAllocator<T>>;
 
 }  // namespace meshseq
