@@ -29,7 +29,7 @@ GofEncoder::GofEncoder(const FileHeader& header, const Connectivity& connectivit
       stride_(size_t{header.vertex_count} * 3),
       graph_(coding_graph_for(header, connectivity, traversal)) {}
 
-GofPayload GofEncoder::prepare(uint32_t index, const GofLayout& layout, std::vector<float>& frames, Carry& carry) {
+GofPayload GofEncoder::prepare(uint32_t index, const GofLayout& layout, HugeVector<float>& frames, Carry& carry) {
   GofPayload g;
   g.index = index;
   g.first_frame = index * h_.gof_size;
@@ -218,7 +218,7 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
 }
 
 void GofEncoder::reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry,
-                             std::vector<float>& recon) const {
+                             HugeVector<float>& recon) const {
   recon.assign((size_t{layout.frames} + 1) * stride_, 0.0f);
   reconstruct_gof(layout, g, value_shift(h_), labels(g, carry),
                   g.index == 0 ? std::span<const float>() : std::span<const float>(carry.reconstructed), recon);
@@ -228,7 +228,7 @@ std::span<const uint8_t> GofEncoder::labels(const GofPayload& g, const Carry& ca
   return g.cluster_mode == ClusterMode::kSingle ? std::span<const uint8_t>() : std::span<const uint8_t>(carry.labels);
 }
 
-void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, std::vector<float>& frames, uint32_t total,
+void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, HugeVector<float>& frames, uint32_t total,
                             Carry& carry) {
   // A fine fixed quantization of the vectors (2^-16 of the bounding-box
   // diagonal): far below any useful coefficient step, and the decoder undoes
@@ -276,7 +276,7 @@ void GofEncoder::quantize_frame(GofPayload& g, std::span<const float> values, ui
   }
 }
 
-std::span<const float> GofEncoder::frame(const std::vector<float>& frames, uint32_t t) const {
+std::span<const float> GofEncoder::frame(const HugeVector<float>& frames, uint32_t t) const {
   return std::span<const float>(frames).subspan(size_t{t} * stride_, stride_);
 }
 

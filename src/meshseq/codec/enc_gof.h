@@ -28,12 +28,12 @@ class GofEncoder {
   const CodingGraph& graph() const { return graph_; }
   // The transform of the prepared GOF (compensated frames, HF frames replaced
   // by their coefficients).
-  const std::vector<float>& coefficients() const { return coefficients_; }
+  const HugeVector<float>& coefficients() const { return coefficients_; }
 
   // frames: (layout.frames + 1) x 3V originals (frame 0 and the look-ahead
   // included). Compensates them in place, keeps the transform of the
   // compensated GOF, and returns the payload without steps or values.
-  GofPayload prepare(uint32_t index, const GofLayout& layout, std::vector<float>& frames, Carry& carry);
+  GofPayload prepare(uint32_t index, const GofLayout& layout, HugeVector<float>& frames, Carry& carry);
 
   // The allocation problem of the prepared GOF (statistics of its subbands).
   AllocationProblem problem(const GofPayload& g, const GofLayout& layout, const Carry& carry) const;
@@ -52,23 +52,23 @@ class GofEncoder {
   // (bound_steps()), so g.steps may change.
   void quantize(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
 
-  void reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry, std::vector<float>& recon) const;
+  void reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry, HugeVector<float>& recon) const;
 
  private:
   std::span<const uint8_t> labels(const GofPayload& g, const Carry& carry) const;
   void bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
   void add_prediction_fits(AllocationProblem& p, const GofPayload& g, const GofLayout& layout,
                            const Carry& carry) const;
-  void compensate(GofPayload& g, const GofLayout& layout, std::vector<float>& frames, uint32_t total, Carry& carry);
+  void compensate(GofPayload& g, const GofLayout& layout, HugeVector<float>& frames, uint32_t total, Carry& carry);
   void quantize_frame(GofPayload& g, std::span<const float> values, uint32_t t, const std::array<float, 3>& step) const;
-  std::span<const float> frame(const std::vector<float>& frames, uint32_t t) const;
+  std::span<const float> frame(const HugeVector<float>& frames, uint32_t t) const;
   void quantize_lf(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
 
   const FileHeader& h_;
   double quality_;
   size_t stride_;
   CodingGraph graph_;
-  std::vector<float> coefficients_;  // the transform of the compensated GOF
+  HugeVector<float> coefficients_;  // the transform of the compensated GOF
 };
 
 }  // namespace meshseq::codec

@@ -123,8 +123,8 @@ class GofReader {
 
   // Fills `frames` ((n + 1) x 3V, look-ahead included) and `originals` (the
   // n frames of the GOF) for GOF g, and the carry's next frame 0.
-  Status read(uint32_t g, const GofLayout& layout, Carry& carry, std::vector<float>& frames,
-              std::vector<float>& originals) {
+  Status read(uint32_t g, const GofLayout& layout, Carry& carry, HugeVector<float>& frames,
+              HugeVector<float>& originals) {
     if (g == 0) {
       carry.original.resize(stride_);
       MESHSEQ_RETURN_IF_ERROR(source_.read_frame(0, carry.original));
@@ -142,7 +142,7 @@ class GofReader {
     return {};
   }
 
-  double spread(const std::vector<float>& originals) const {
+  double spread(const HugeVector<float>& originals) const {
     double s = 0;
     for (size_t o = 0; o < originals.size(); o += stride_) s += frame_spread(std::span<const float>(originals).subspan(o, stride_));
     return s;
@@ -290,7 +290,7 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   const bool rate_fits = !paper;
   const uint64_t model_bytes = options.keep_model ? model_chunk_bytes(gofs, h.levels, rate_fits) : 0;
   rate.start(offset, model_bytes);
-  std::vector<float> frames, originals, recon, attempt_recon;
+  HugeVector<float> frames, originals, recon, attempt_recon;
   if (controlled && rate.two_pass()) {
     GofReader reader(frames_in, h);
     GofEncoder gof_encoder(h, decoded_conn->connectivity, decoded_conn->traversal_order, options.quality);
@@ -329,7 +329,7 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
     const GofLayout layout = gof_layout_for(h, g);
     MESHSEQ_RETURN_IF_ERROR(reader.read(g, layout, carry, frames, originals));
     const double spread = reader.spread(originals);
-    auto gof_error = [&](const std::vector<float>& rec) {
+    auto gof_error = [&](const HugeVector<float>& rec) {
       return squared_error(originals, std::span<const float>(rec).first(originals.size()));
     };
 
@@ -358,7 +358,7 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
         Allocation allocation;
         AllocationProblem problem;
         ByteWriter chunk;
-        std::vector<float> recon;
+        HugeVector<float> recon;
         double error = 0.0;
       };
       std::optional<Kept> closest, cheapest;
