@@ -21,7 +21,7 @@ inline uint32_t magnitude(int32_t v) { return static_cast<uint32_t>(std::abs(v))
 struct Encoding {
   static constexpr bool kDecoding = false;
   RangeEncoder enc;
-  bool code(BitModel& zero, BitModel& sign, UIntModel& mag, int32_t& v) {
+  [[gnu::always_inline]] bool code(BitModel& zero, BitModel& sign, UIntModel& mag, int32_t& v) {
     enc.encode(zero, v != 0);
     if (v != 0) {
       enc.encode(sign, v < 0);
@@ -34,7 +34,7 @@ struct Encoding {
 struct Decoding {
   static constexpr bool kDecoding = true;
   RangeDecoder dec;
-  bool code(BitModel& zero, BitModel& sign, UIntModel& mag, int32_t& v) {
+  [[gnu::always_inline]] bool code(BitModel& zero, BitModel& sign, UIntModel& mag, int32_t& v) {
     if (!dec.decode(zero)) {
       v = 0;
       return true;
