@@ -32,21 +32,27 @@ trap 'rm -rf "$work"' EXIT
 # rather than replace one, because ext4 (auto_da_alloc) starts the writeback
 # of a file renamed over an existing one inside rename(), which adds 20 ms
 # for samba's 21 MB, a cost of the file system, not of the decoder.
+# The timed runs start the command directly (wall time to the microsecond,
+# the whole process: its start, reading the input, writing the output); the
+# peak memory comes from one more run under GNU time, whose own start and
+# wait would otherwise add about 6 ms to every time (measured: `/usr/bin/time
+# /bin/true` 9.9 ms, `/bin/true` 3.8 ms).
 best_of() {
   local n=$1; shift
-  local best="" rss=""
+  local best=""
   for _ in $(seq "$n"); do
     [ -n "${FRESH:-}" ] && rm -f "$FRESH"
-    # Wall time to the microsecond (GNU time's %e has 10 ms steps), memory
-    # from GNU time; the whole process either way.
     local t0=$EPOCHREALTIME
-    /usr/bin/time -f "%M" -o "$work/time" "$@" >/dev/null 2>&1
+    "$@" >/dev/null 2>&1
     local t1=$EPOCHREALTIME
-    local s m
+    local s
     s=$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f", b - a }')
-    read -r m < "$work/time"
-    if [ -z "$best" ] || awk "BEGIN{exit !($s < $best)}"; then best=$s; rss=$m; fi
+    if [ -z "$best" ] || awk "BEGIN{exit !($s < $best)}"; then best=$s; fi
   done
+  [ -n "${FRESH:-}" ] && rm -f "$FRESH"
+  /usr/bin/time -f "%M" -o "$work/time" "$@" >/dev/null 2>&1
+  local rss
+  read -r rss < "$work/time"
   echo "$best $rss"
 }
 
