@@ -9,7 +9,11 @@ find_package(Threads REQUIRED)
 
 add_library(meshseq_dec STATIC)
 target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(meshseq_dec PUBLIC fmt::fmt-header-only Threads::Threads)
+# The compiled fmt: header-only fmt costs every file that formats about 3.5 s
+# of compilation (its implementation compiled again each time; 70 files, a
+# few minutes of CI). The WASM build's fmt::fmt is header-only
+# (web/wasm/fmt).
+target_link_libraries(meshseq_dec PUBLIC fmt::fmt Threads::Threads)
 
 if(NOT MESHSEQ_DECODER_ONLY)
   find_package(TinyGLTF REQUIRED)

@@ -39,6 +39,9 @@ std::vector<uint8_t> serialize_model(std::span<const SubbandReport> subbands, ui
                                      bool rate_fits) {
   const size_t per_gof = 3 + 3 * size_t{levels};
   ByteWriter w;
+  // Sized once (also keeps g++ 12's -Wstringop-overflow from a false alarm
+  // on the first small inserts into an empty vector).
+  w.bytes().reserve(kFixedBytes + size_t{gofs} * per_gof_bytes(levels, rate_fits));
   w.write_le(kLayoutVersion);
   w.write_le(static_cast<uint8_t>(rate_fits ? 1 : 0));
   w.write_le(gofs);

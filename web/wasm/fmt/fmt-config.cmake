@@ -7,10 +7,14 @@ if(NOT EXISTS "${MESHSEQ_FMT_INCLUDE_DIR}/fmt/format.h")
 endif()
 set(_fmt_copy "${CMAKE_BINARY_DIR}/fmt-include")
 file(COPY "${MESHSEQ_FMT_INCLUDE_DIR}/fmt" DESTINATION "${_fmt_copy}")
-if(NOT TARGET fmt::fmt-header-only)
-  add_library(fmt::fmt-header-only INTERFACE IMPORTED)
-  set_target_properties(fmt::fmt-header-only PROPERTIES
-    INTERFACE_COMPILE_DEFINITIONS "FMT_HEADER_ONLY=1"
-    INTERFACE_INCLUDE_DIRECTORIES "${_fmt_copy}")
-endif()
+# Both of fmt's targets are header-only here (there is no compiled libfmt for
+# WASM); natively meshseq links the compiled fmt::fmt.
+foreach(_fmt_target fmt::fmt-header-only fmt::fmt)
+  if(NOT TARGET ${_fmt_target})
+    add_library(${_fmt_target} INTERFACE IMPORTED)
+    set_target_properties(${_fmt_target} PROPERTIES
+      INTERFACE_COMPILE_DEFINITIONS "FMT_HEADER_ONLY=1"
+      INTERFACE_INCLUDE_DIRECTORIES "${_fmt_copy}")
+  endif()
+endforeach()
 set(fmt_FOUND TRUE)
