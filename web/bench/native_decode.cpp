@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "msq_decode_bench: %s\n", bytes.status().message().c_str());
     return 1;
   }
-  double best = 1e300;
+  double best = 1e300, cold = 0;
   uint32_t frames = 0, vertices = 0;
   for (int i = 0; i <= runs; ++i) {
     const auto start = std::chrono::steady_clock::now();
@@ -44,11 +44,12 @@ int main(int argc, char** argv) {
     frames = (*d)->header().frame_count;
     vertices = (*d)->header().vertex_count;
     if (i > 0) best = std::min(best, s);  // run 0 warms up
+    if (i == 0) cold = s;  // what a fresh process pays: first touches of memory included
   }
   std::printf(
       "{\"engine\":\"native\",\"file\":\"%s\",\"runs\":%d,\"seconds\":%.6f,\"frames_per_second\":%."
       "1f,"
-      "\"mvertices_per_second\":%.3f}\n",
-      argv[1], runs, best, frames / best, double(frames) * vertices / best / 1e6);
+      "\"mvertices_per_second\":%.3f,\"cold_seconds\":%.6f}\n",
+      argv[1], runs, best, frames / best, double(frames) * vertices / best / 1e6, cold);
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "meshseq/codec/coefficient_coder.h"
 
 #include <array>
+#include <bit>
 #include <cstdlib>
 #include <memory>
 
@@ -12,21 +13,68 @@ namespace {
 using entropy::BitModel;
 using entropy::RangeDecoder;
 using entropy::RangeEncoder;
+using entropy::SymbolModel;
 using entropy::UIntModel;
 
 inline uint32_t magnitude(int32_t v) { return static_cast<uint32_t>(std::abs(v)); }
 
+// Magnitudes as tokens of an N-symbol model (see the header): 0 .. kDirect-1
+// are tokens of their own; above, two tokens per octave (the bit below the
+// leading one picks the half) followed by the bits under it, raw; the last
+// token is an escape to an adaptive Exp-Golomb code of m - kEscapeBase.
+template <int N, int kDirectBits, uint32_t kMaxMagnitudeValue>
+struct MagnitudeTokens {
+  static constexpr int kSymbols = N;
+  // Larger magnitudes are corrupt data.
+  static constexpr uint32_t kMaxMagnitude = kMaxMagnitudeValue;
+  static constexpr uint32_t kDirect = 1u << kDirectBits;
+  static constexpr int kEscape = N - 1;
+  // The first magnitude whose token would reach the escape.
+  static constexpr int kEscapeOctave = kDirectBits + (kEscape - static_cast<int>(kDirect)) / 2;
+  static constexpr uint32_t kEscapeBase =
+      (2u + static_cast<uint32_t>((kEscape - static_cast<int>(kDirect)) & 1)) << (kEscapeOctave - 1);
+  static_assert(N >= 4 && kDirectBits >= 1 && kEscapeOctave - 1 <= 16);
+
+  // Token of m and, for tokens with raw bits, their count and value.
+  [[gnu::always_inline]] static int token(uint32_t m, int* raw_bits, uint32_t* raw) {
+    *raw_bits = 0;
+    if (m < kDirect) return static_cast<int>(m);
+    if (m >= kEscapeBase) return kEscape;
+    const int n = std::bit_width(m) - 1;  // >= kDirectBits
+    const uint32_t half = (m >> (n - 1)) & 1;
+    *raw_bits = n - 1;
+    *raw = m & ((1u << (n - 1)) - 1);
+    return static_cast<int>(kDirect) + 2 * (n - kDirectBits) + static_cast<int>(half);
+  }
+  // For a token between the direct ones and the escape: its smallest
+  // magnitude and raw bit count.
+  [[gnu::always_inline]] static uint32_t base(int t, int* raw_bits) {
+    const int k = t - static_cast<int>(kDirect);
+    const int n = kDirectBits + k / 2;
+    *raw_bits = n - 1;
+    return (2u + static_cast<uint32_t>(k & 1)) << (n - 1);
+  }
+};
+
 // The two sides of one traversal: code() writes (encoder) or reads (decoder)
-// a signed value as zero flag, sign, magnitude - 1.
+// a signed value as a magnitude token (and its raw bits or escape) then, when
+// nonzero, a sign.
 struct Encoding {
   static constexpr bool kDecoding = false;
   RangeEncoder enc;
-  [[gnu::always_inline]] bool code(BitModel& zero, BitModel& sign, UIntModel& mag, int32_t& v) {
-    enc.encode(zero, v != 0);
-    if (v != 0) {
-      enc.encode(sign, v < 0);
-      mag.encode(enc, magnitude(v) - 1);
+  template <typename Tokens, typename Model>
+  [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v) {
+    const uint32_t m = magnitude(v);
+    int raw_bits = 0;
+    uint32_t raw = 0;
+    const int t = Tokens::token(m, &raw_bits, &raw);
+    enc.encode(mag, t);
+    if (t == Tokens::kEscape) {
+      escape.encode(enc, m - Tokens::kEscapeBase);
+    } else if (raw_bits > 0) {
+      enc.encode_bits(raw, raw_bits);
     }
+    if (m != 0) enc.encode(sign, v < 0);
     return true;
   }
 };
@@ -34,23 +82,35 @@ struct Encoding {
 struct Decoding {
   static constexpr bool kDecoding = true;
   RangeDecoder dec;
-  [[gnu::always_inline]] bool code(BitModel& zero, BitModel& sign, UIntModel& mag, int32_t& v) {
-    if (!dec.decode(zero)) {
-      v = 0;
-      return true;
+  template <typename Tokens, typename Model>
+  [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v) {
+    const int t = dec.decode(mag);
+    uint32_t m;
+    if (t < static_cast<int>(Tokens::kDirect)) {
+      m = static_cast<uint32_t>(t);
+      if (m == 0) {
+        v = 0;
+        return true;
+      }
+    } else if (t < Tokens::kEscape) {
+      int raw_bits = 0;
+      m = Tokens::base(t, &raw_bits);
+      if (raw_bits > 0) m += dec.decode_bits(raw_bits);
+    } else {
+      uint32_t e = 0;
+      if (!escape.decode(dec, &e) || e > Tokens::kMaxMagnitude - Tokens::kEscapeBase) return false;
+      m = e + Tokens::kEscapeBase;
     }
-    const bool negative = dec.decode(sign);
-    uint32_t m1 = 0;
-    if (!mag.decode(dec, &m1) || m1 >= static_cast<uint32_t>(kMaxQuantized)) return false;
-    const int32_t m = static_cast<int32_t>(m1) + 1;
-    v = negative ? -m : m;
+    const int32_t value = static_cast<int32_t>(m);
+    v = dec.decode(sign) ? -value : value;
     return true;
   }
 };
 
 // --- HF ---------------------------------------------------------------------
 
-constexpr int kHfBuckets = 7;
+using HfTokens = MagnitudeTokens<16, 3, kMaxQuantized>;
+constexpr int kHfBuckets = 9;
 
 inline int hf_bucket(uint32_t s) {
   // s = 2a + 2b + d
@@ -58,13 +118,15 @@ inline int hf_bucket(uint32_t s) {
   if (s < 5) return 3;
   if (s < 8) return 4;
   if (s < 13) return 5;
-  return 6;
+  if (s < 24) return 6;
+  if (s < 48) return 7;
+  return 8;
 }
 
 struct HfContexts {
-  std::array<std::array<BitModel, kHfBuckets>, 3> zero{};
+  std::array<std::array<SymbolModel<HfTokens::kSymbols>, kHfBuckets>, 3> mag{};
+  std::array<UIntModel, 3> escape{};
   std::array<std::array<BitModel, 3>, 3> sign{};
-  std::array<std::array<UIntModel, 4>, 3> mag{};
 };
 
 template <typename Coder>
@@ -80,11 +142,12 @@ bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFr
       uint32_t d = 0;
       for (int axis = 0; axis < 3; ++axis) {
         int32_t b_val = prev_frame ? prev_frame[3 * size_t{i} + axis] : 0;
-        const uint32_t s = 2 * a_prev[axis] + 2 * magnitude(b_val) + d;
+        const uint32_t b = magnitude(b_val);
+        const uint32_t s = 2 * a_prev[axis] + 2 * (b > 64 ? 64 : b) + d;
         const int bucket = hf_bucket(s);
         const int sign_ctx = b_val == 0 ? 0 : (b_val > 0 ? 1 : 2);
-        if (!coder.code(ctx->zero[axis][bucket], ctx->sign[axis][sign_ctx],
-                        ctx->mag[axis][bucket >> 1], v[axis])) {
+        if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][sign_ctx],
+                                           v[axis])) {
           return false;
         }
         const uint32_t m = magnitude(v[axis]);
@@ -99,20 +162,20 @@ bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFr
 
 // --- LF ---------------------------------------------------------------------
 
-constexpr int kLfBuckets = 5;
+// Differences of two values within +-kMaxQuantized.
+using LfTokens = MagnitudeTokens<32, 1, 2 * uint32_t{kMaxQuantized}>;
+constexpr int kLfBuckets = 12;
 
+// The octave of the previous difference's magnitude.
 inline int lf_bucket(uint32_t m) {
-  if (m == 0) return 0;
-  if (m < 3) return 1;
-  if (m < 7) return 2;
-  if (m < 15) return 3;
-  return 4;
+  const int octave = std::bit_width(m);
+  return octave < kLfBuckets - 1 ? octave : kLfBuckets - 1;
 }
 
 struct LfContexts {
-  std::array<std::array<BitModel, kLfBuckets>, 3> zero{};
+  std::array<std::array<SymbolModel<LfTokens::kSymbols>, kLfBuckets>, 3> mag{};
+  std::array<UIntModel, 3> escape{};
   std::array<std::array<BitModel, kLfBuckets>, 3> sign{};
-  std::array<std::array<UIntModel, kLfBuckets>, 3> mag{};
 };
 
 template <typename Coder>
@@ -129,8 +192,8 @@ bool traverse_lf(Coder& coder, int32_t* q, size_t stride, std::span<const uint32
         const int bucket = lf_bucket(previous_diff[axis]);
         // Differences of values within +-kMaxQuantized fit in int32.
         int32_t diff = v[axis] - previous[axis];
-        if (!coder.code(ctx->zero[axis][bucket], ctx->sign[axis][bucket], ctx->mag[axis][bucket],
-                        diff)) {
+        if (!coder.template code<LfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][bucket],
+                                           diff)) {
           return false;
         }
         const int64_t value = int64_t{previous[axis]} + diff;

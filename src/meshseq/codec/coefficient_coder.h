@@ -1,21 +1,33 @@
 // Context-based arithmetic coding of quantized coefficients (the paper's
 // "simplified context-based arithmetic coder", after its reference [6]).
 //
-// Every coefficient is binarized as: zero flag; sign; |k| - 1 with adaptive
-// Exp-Golomb. The contexts, per axis (x, y, z are separate subbands):
+// Every coefficient (an HF value, an LF difference) is coded as a magnitude
+// token of an adaptive multi-symbol model (entropy::SymbolModel: one
+// range-coder step, where a binarization into zero flag, unary and mantissa
+// decisions took four or more), then, when nonzero, its sign (one adaptive
+// binary decision). Tokens: magnitudes below 2^D are tokens of their own;
+// above, two tokens per octave (the bit under the leading one picks the
+// half), followed by the bits below that, sent raw in one step; the last
+// token escapes to an adaptive Exp-Golomb code (entropy::UIntModel, one per
+// axis). HF: 16 tokens, D = 3 (0..7 direct, escape from 96); LF: 32 tokens,
+// D = 1 (0, 1 direct, escape from 49152). The format was a binary
+// zero / sign / Exp-Golomb chain before version 2 (2026-12-18): same contexts,
+// half the decoding work (docs/DECISIONS.md "Decoder speed").
+//
+// The contexts, per axis (x, y, z are separate subbands):
 //
 // HF coefficient k(t, i, axis) of a level, coded frame by frame (increasing
 // t), vertex by vertex in coding order, x then y then z:
-//   a = |k(t, previous vertex in coding order, axis)|
-//   b = |k(t', i, axis)|, t' the previous HF frame of the same level
-//   d = |k(t, i, axis - 1)| (0 for x)
-//   zero flag and magnitude context: bucket of 2a + 2b + d (7 buckets; the
-//   magnitude uses 4 classes of it); sign context: sign of k(t', i, axis),
-//   motion tends to keep its direction.
+//   a = min(|k(t, previous vertex in coding order, axis)|, 64)
+//   b = min(|k(t', i, axis)|, 64), t' the previous HF frame of the same level
+//   d = a of axis - 1 at this vertex (0 for x)
+//   magnitude context: bucket of 2a + 2b + d (9 buckets: 0, 1, 2, <5, <8,
+//   <13, <24, <48, more); sign context: sign of k(t', i, axis) (motion tends
+//   to keep its direction).
 // LF (geometric differential coding, paper 4.1): per LF frame, per axis, the
 // differences d(i) = k(i) - k(previous vertex in coding order) are coded,
-// with contexts from the bucket of the previous difference's magnitude.
-//
+// magnitude and sign with the context of the previous difference's octave
+// (bit width of its magnitude, 0..10, 11 for more).
 // Encoder and decoder run the same traversal (one template), so their
 // contexts cannot drift apart.
 #pragma once

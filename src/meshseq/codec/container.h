@@ -23,7 +23,7 @@ namespace meshseq::codec {
 
 inline constexpr std::array<uint8_t, 8> kMagic = {0x89, 'M', 'S', 'Q', '\r', '\n', 0x1a, '\n'};
 inline constexpr std::array<uint8_t, 4> kTrailerMagic = {'M', 'S', 'Q', '$'};
-inline constexpr uint16_t kFormatVersion = 1;
+inline constexpr uint16_t kFormatVersion = 2;
 inline constexpr size_t kPreambleBytes = 12;
 inline constexpr size_t kTrailerBytes = 12;
 inline constexpr size_t kChunkOverhead = 9;  // type + length + crc

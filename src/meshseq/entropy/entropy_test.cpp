@@ -107,6 +107,100 @@ TEST(IntegerCoder, RoundTripsExtremesAndRandomValues) {
   EXPECT_TRUE(dec.finished_exactly());
 }
 
+// Multi-symbol models: round trips near the entropy for a skewed and a flat
+// distribution, every symbol reachable (including ones never seen before).
+template <int N>
+void check_symbols(const std::vector<double>& weights, double tolerance) {
+  std::mt19937 rng(11);
+  std::discrete_distribution<int> dist(weights.begin(), weights.end());
+  const int n = 200000;
+  std::vector<int> symbols(n);
+  for (auto& s : symbols) s = dist(rng);
+  // The last symbols: each of the N once, so that never-seen symbols are
+  // coded after the model has adapted away from them.
+  for (int s = 0; s < N; ++s) symbols.push_back(s);
+  RangeEncoder enc;
+  SymbolModel<N> m;
+  for (int s : symbols) enc.encode(m, s);
+  const std::vector<uint8_t> bytes = enc.finish();
+
+  RangeDecoder dec(bytes);
+  SymbolModel<N> md;
+  for (size_t i = 0; i < symbols.size(); ++i) ASSERT_EQ(dec.decode(md), symbols[i]) << "symbol " << i;
+  EXPECT_TRUE(dec.finished_exactly()) << dec.position() << " of " << dec.size();
+
+  double total = 0, h = 0;
+  for (double w : weights) total += w;
+  for (double w : weights) {
+    if (w > 0) h -= w / total * std::log2(w / total);
+  }
+  const double bits_per_symbol = 8.0 * static_cast<double>(bytes.size()) / n;
+  EXPECT_LT(bits_per_symbol, h * tolerance + 0.01) << "N=" << N;
+  EXPECT_GT(bits_per_symbol, h * 0.98) << "N=" << N;
+}
+
+TEST(SymbolModel, RoundTripsNearTheEntropy) {
+  // Geometric magnitudes (what the coefficient coder sees), half the mass on 0.
+  std::vector<double> geometric;
+  for (int i = 0; i < 16; ++i) geometric.push_back(std::pow(0.5, i + 1));
+  check_symbols<16>(geometric, 1.03);
+  check_symbols<16>(std::vector<double>(16, 1.0), 1.01);
+  std::vector<double> peaked(32, 0.0);
+  peaked[17] = 0.9, peaked[16] = 0.05, peaked[18] = 0.05;  // most symbols never occur
+  check_symbols<32>(peaked, 1.10);
+  check_symbols<8>({0.3, 0.7, 0, 0, 0, 0, 0, 0}, 1.03);
+}
+
+TEST(SymbolModel, InterleavesWithBitsAndBinaryModels) {
+  std::mt19937 rng(5);
+  struct Item {
+    int symbol;
+    uint32_t bits;
+    int nbits;
+    int flag;
+  };
+  std::vector<Item> items(50000);
+  for (auto& it : items) {
+    it.symbol = static_cast<int>(rng() % 32 < 20 ? rng() % 3 : rng() % 32);
+    it.nbits = static_cast<int>(rng() % 17);
+    it.bits = it.nbits == 0 ? 0 : static_cast<uint32_t>(rng()) & ((1u << it.nbits) - 1);
+    it.flag = static_cast<int>(rng() % 5 == 0);
+  }
+  RangeEncoder enc;
+  SymbolModel<32> m;
+  BitModel b;
+  for (const auto& it : items) {
+    enc.encode(m, it.symbol);
+    enc.encode_bits(it.bits, it.nbits);
+    enc.encode(b, it.flag);
+  }
+  const std::vector<uint8_t> bytes = enc.finish();
+  RangeDecoder dec(bytes);
+  SymbolModel<32> md;
+  BitModel bd;
+  for (size_t i = 0; i < items.size(); ++i) {
+    ASSERT_EQ(dec.decode(md), items[i].symbol) << i;
+    ASSERT_EQ(dec.decode_bits(items[i].nbits), items[i].bits) << i;
+    ASSERT_EQ(dec.decode(bd), items[i].flag) << i;
+  }
+  EXPECT_TRUE(dec.finished_exactly());
+}
+
+TEST(SymbolModel, GarbageDecodesWithinTheAlphabetAndOverrunIsReported) {
+  std::mt19937 rng(9);
+  std::vector<uint8_t> garbage(64);
+  for (auto& g : garbage) g = static_cast<uint8_t>(rng());
+  RangeDecoder dec(garbage);
+  SymbolModel<16> m;
+  for (int i = 0; i < 10000; ++i) {
+    const int s = dec.decode(m);
+    ASSERT_GE(s, 0);
+    ASSERT_LT(s, 16);
+    ASSERT_LT(dec.decode_bits(5), 32u);
+  }
+  EXPECT_TRUE(dec.overrun());
+}
+
 TEST(BitModel, CostTracksProbability) {
   BitModel m;
   EXPECT_NEAR(m.cost(0) / 256.0, 1.0, 0.02);

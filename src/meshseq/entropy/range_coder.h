@@ -19,6 +19,7 @@
 #pragma once
 
 #include <array>
+#include <cstring>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -60,6 +61,77 @@ struct BitModel {
   uint32_t cost(int bit) const;
 };
 
+// One adaptive context over an alphabet of N symbols (a multi-symbol model:
+// one range-coder step per symbol instead of a chain of binary decisions).
+// cdf[i] = 2^15 x P(symbol < i) for i = 0..N-1 (cdf[0] = 0); it moves
+// towards each coded symbol by 1/2^shift of the distance, the shift growing
+// with the symbols seen as for BitModel (1/4, 1/8, ... 1/2^kMaxShift).
+// The coder gives every symbol at least 2^-kSymbolFloorBits of the range
+// whatever the cdf says, so no symbol is ever impossible (with N <= 32 the
+// floors take at most 1/1024 of the range). Decoding searches the edges
+// upwards from symbol 0 for N <= 16 (the small symbols are the frequent
+// ones: 25 % faster than a binary search on the paper profile's HF), by a
+// branch-free binary search for larger N.
+inline constexpr int kSymbolProbBits = 15;
+inline constexpr uint32_t kSymbolProbOne = 1u << kSymbolProbBits;
+inline constexpr int kSymbolFloorBits = 15;
+
+template <int N, int kMaxShift = 7>
+struct SymbolModel {
+  static_assert(N >= 8 && N <= 32 && (N & (N - 1)) == 0, "N: a power of two, 8..32");
+  static constexpr int kSymbols = N;
+  alignas(64) std::array<uint16_t, N> cdf;
+  uint32_t seen = 0;
+
+  constexpr SymbolModel() : cdf() {
+    for (int i = 0; i < N; ++i) cdf[i] = static_cast<uint16_t>(i * (kSymbolProbOne / N));
+  }
+  [[gnu::always_inline]] void update(int symbol) {
+    static constexpr auto kShiftForSeen = detail::make_shift_table();
+    const int shift = seen < 128 ? (kShiftForSeen[seen] < kMaxShift ? kShiftForSeen[seen] : kMaxShift) : kMaxShift;
+    seen += seen < 128;
+    // Every entry with one formula, 8 at a time (GCC / Clang vector
+    // extensions; plain SSE2 or WASM code): those above the symbol rise
+    // towards 1, the others fall towards 0, both rounded away from c so that
+    // an entry can reach 0 or 1 (a symbol seen nearly always then costs
+    // nearly nothing; the coder's floor keeps the others codable). All
+    // intermediate values stay below 2^16.
+    using Lanes = uint16_t __attribute__((vector_size(16)));
+    using Mask = int16_t __attribute__((vector_size(16)));
+    constexpr int kLanes = 8;
+    const uint16_t round = static_cast<uint16_t>((1u << shift) - 1);
+    const Lanes one = Lanes{} + static_cast<uint16_t>(kSymbolProbOne);
+    const Mask sym = Mask{} + static_cast<int16_t>(symbol);
+    for (int base = 0; base < N; base += kLanes) {
+      Lanes c;
+      std::memcpy(&c, &cdf[base], sizeof c);
+      const Lanes up = c + ((one - c + round) >> shift);
+      const Lanes down = c - ((c + round) >> shift);
+      const Mask index = Mask{0, 1, 2, 3, 4, 5, 6, 7} + static_cast<int16_t>(base);
+      const Lanes rise = reinterpret_cast<Lanes>(index > sym);
+      c = (up & rise) | (down & ~rise);
+      std::memcpy(&cdf[base], &c, sizeof c);
+    }
+  }
+};
+
+namespace detail {
+// The interval of symbol s in a range of `range`: [edge(s), edge(s + 1)),
+// edge(i) = r cdf[i] + i floor, edge(N) = range.
+struct SymbolSplit {
+  uint32_t r, floor;
+  template <int N>
+  [[gnu::always_inline]] static SymbolSplit of(uint32_t range) {
+    const uint32_t floor = range >> kSymbolFloorBits;
+    return {(range - N * floor) >> kSymbolProbBits, floor};
+  }
+  template <int N, int S>
+  [[gnu::always_inline]] uint32_t edge(const SymbolModel<N, S>& m, int i) const {
+    return r * m.cdf[i] + static_cast<uint32_t>(i) * floor;
+  }
+};
+}  // namespace detail
+
 class RangeEncoder {
  public:
   RangeEncoder() { bytes_.reserve(1024); }
@@ -73,6 +145,29 @@ class RangeEncoder {
       range_ = bound;
     }
     m.update(bit);
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      shift_low();
+    }
+  }
+  // One symbol of a multi-symbol model.
+  template <int N, int S>
+  void encode(SymbolModel<N, S>& m, int symbol) {
+    const auto split = detail::SymbolSplit::of<N>(range_);
+    const uint32_t lo = symbol == 0 ? 0 : split.edge(m, symbol);
+    const uint32_t hi = symbol == N - 1 ? range_ : split.edge(m, symbol + 1);
+    low_ += lo;
+    range_ = hi - lo;
+    m.update(symbol);
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      shift_low();
+    }
+  }
+  // n equiprobable bits (n <= 16) in one step; the decoder divides once.
+  void encode_bits(uint32_t value, int n) {
+    range_ >>= n;
+    low_ += uint64_t{value} * range_;
     while (range_ < kTopValue) {
       range_ <<= 8;
       shift_low();
@@ -139,6 +234,58 @@ class RangeDecoder {
       code_ = (code_ << 8) | next_byte();
     }
     return bit;
+  }
+  // One symbol of a multi-symbol model: a branch-free binary search for the
+  // last edge at or below the code (N a power of two).
+  template <int N, int S>
+  [[gnu::always_inline]] int decode(SymbolModel<N, S>& m) {
+    const auto split = detail::SymbolSplit::of<N>(range_);
+    int s = 0;
+    uint32_t lo = 0, hi = range_;
+    if constexpr (N <= 16) {
+      // Upwards from 0: the small symbols are the frequent ones, and each
+      // edge is computed without waiting for the previous comparison.
+      for (; s < N - 1; ++s) {
+        const uint32_t e = split.edge(m, s + 1);
+        if (code_ < e) {
+          hi = e;
+          break;
+        }
+        lo = e;
+      }
+    } else {
+      // Larger alphabets (LF tokens, whose typical symbol is far from 0):
+      // a branch-free binary search.
+      for (int step = N / 2; step >= 1; step /= 2) {
+        const int t = s + step;
+        s = code_ >= split.edge(m, t) ? t : s;
+      }
+      lo = s == 0 ? 0 : split.edge(m, s);
+      hi = s == N - 1 ? range_ : split.edge(m, s + 1);
+    }
+    code_ -= lo;
+    range_ = hi - lo;
+    m.update(s);
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next_byte();
+    }
+    return s;
+  }
+  // The n bits of encode_bits (n <= 16). Corrupt data can make the quotient
+  // exceed n bits; it is clamped (the stream is wrong either way, and the
+  // caller's exact-consumption check or value bounds report it).
+  [[gnu::always_inline]] uint32_t decode_bits(int n) {
+    range_ >>= n;
+    uint32_t v = code_ / range_;
+    const uint32_t max = (1u << n) - 1;
+    v = v > max ? max : v;
+    code_ -= v * range_;
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next_byte();
+    }
+    return v;
   }
   uint32_t decode_raw(int nbits) {
     uint32_t v = 0;
