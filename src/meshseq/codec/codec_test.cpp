@@ -4,6 +4,7 @@
 #include <cstring>
 #include <numeric>
 
+#include "meshseq/codec/container.h"
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
 #include "meshseq/core/crc32.h"
@@ -170,10 +171,16 @@ TEST(Codec, DamagedFilesGiveClearErrors) {
   }
   // Wrong version.
   std::vector<uint8_t> v = bytes;
-  v[8] = 2;
+  v[8] = static_cast<uint8_t>(kFormatVersion + 1);
   Status st = open_and_decode(v);
   EXPECT_EQ(st.code(), StatusCode::kUnsupported);
-  EXPECT_NE(st.message().find("version 2"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("version " + std::to_string(kFormatVersion + 1)), std::string::npos) << st.message();
+  // An older version (format 1 coded the paper profile's coefficients
+  // differently) is named as such.
+  v[8] = static_cast<uint8_t>(kFormatVersion - 1);
+  st = open_and_decode(v);
+  EXPECT_EQ(st.code(), StatusCode::kUnsupported);
+  EXPECT_NE(st.message().find("version " + std::to_string(kFormatVersion - 1)), std::string::npos) << st.message();
   // Wrong magic.
   std::vector<uint8_t> m = bytes;
   m[1] = 'X';

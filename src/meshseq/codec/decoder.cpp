@@ -10,7 +10,8 @@ namespace meshseq::codec {
 // A GOF of the pipeline. Set at creation (then read-only): g, status (of
 // reading and parsing the chunk), bytes, decoding's parse, labels. Guarded by
 // pipeline_mutex_: remaining, next, lf_done, lf_failed, first_frame(_known),
-// out_of_memory; a stream's job alone writes its frames.
+// out_of_memory, reconstructing, reconstructed, taken; a stream's job alone
+// writes its frames, the reconstruction job alone `frames` (until taken).
 struct Decoder::Pending {
   uint32_t g = 0;
   Status status;
@@ -24,6 +25,12 @@ struct Decoder::Pending {
   bool broken = false;               // the previous GOF's LF failed: no frame 0
   bool out_of_memory = false;
   bool cancelled = false;
+  // The reconstruction runs on the pool once the streams are decoded and
+  // frame 0 is known (counted in `remaining` while queued); where it did not
+  // run or failed, decode_gof() reconstructs on its own thread.
+  bool reconstructing = false, reconstructed = false;
+  bool taken = false;                // decode_gof() has it: nothing more starts
+  HugeVector<float> frames;          // (frames + 1) x 3V, once reconstructed
   std::weak_ptr<Pending> next;       // g + 1, whose LF waits for this one's
 };
 
@@ -277,6 +284,9 @@ void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
           if (lf_refers_to_first_frame(header_)) {
             next->decoding->set_first_frame(next->first_frame);
             submit_stream(next, 0);
+          } else {
+            // Its streams may all be done already (paper profile).
+            maybe_submit_reconstruction(next, 0);
           }
         } else if (lf_refers_to_first_frame(header_)) {
           // Its LF stream will never run.
@@ -295,6 +305,48 @@ void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
         // Not kept: the next job makes its own.
       }
     }
+    // The last stream queues the reconstruction before it is counted out, so
+    // that decode_gof() never sees the GOF finished in between.
+    if (p->remaining == 1) maybe_submit_reconstruction(p, 1);
+    --p->remaining;
+    pipeline_changed_.notify_all();
+  });
+}
+
+void Decoder::maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uint32_t running) {
+  // `running`: 1 from the last stream's job (counted out right after), 0
+  // where frame 0 arrives after every stream is done.
+  if (p->reconstructing || p->taken || p->cancelled || p->broken || p->out_of_memory || !p->status.ok() ||
+      !p->first_frame_known || p->remaining != running) {
+    return;
+  }
+  p->reconstructing = true;
+  ++p->remaining;
+  // First in the queue: decode_gof() waits for it while the next GOF's
+  // streams are queued behind.
+  pool_->submit_first([this, p] {
+    bool ran = false;
+    {
+      std::lock_guard lock(pipeline_mutex_);
+      ran = !p->cancelled && !p->taken;
+    }
+    bool ok = false;
+    if (ran) {
+      try {
+        // Every stream is done: their results are read-only from here.
+        if (p->decoding->status().ok()) {
+          const GofLayout layout = gof_layout_for(header_, p->g);
+          p->frames.resize((size_t{layout.frames} + 1) * info_.floats_per_frame());
+          reconstruct_gof(layout, p->decoding->payload, value_shift(header_), p->labels,
+                          p->g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame), p->frames);
+          ok = true;
+        }
+      } catch (...) {
+        // bad_alloc: decode_gof() reconstructs (and reports) on its own.
+      }
+    }
+    std::lock_guard lock(pipeline_mutex_);
+    p->reconstructed = ok;
     --p->remaining;
     pipeline_changed_.notify_all();
   });
@@ -317,6 +369,8 @@ std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<c
     return p;
   }
   p->decoding = std::move(*d);
+  p->frames = std::move(spare_frames_);
+  spare_frames_.clear();
   const GofPayload& payload = p->decoding->payload;
   if (payload.cluster_mode == ClusterMode::kNew) p->labels = payload.labels;
   if (payload.cluster_mode == ClusterMode::kPrevious) p->labels.assign(labels_before.begin(), labels_before.end());
@@ -358,6 +412,9 @@ std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<c
 StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   const size_t stride = info_.floats_per_frame();
   const GofLayout layout = gof_layout_for(header_, g);
+  // The frames handed out last are no longer read (current_ is -1): their
+  // buffer serves the next GOF the pool reconstructs.
+  if (spare_frames_.empty()) std::swap(spare_frames_, frames_);
   std::shared_ptr<Pending> p;
   {
     std::lock_guard lock(pipeline_mutex_);
@@ -399,6 +456,7 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
     }
     lock.lock();
     pipeline_changed_.wait(lock, [&] { return p->remaining == 0; });
+    p->taken = true;
     pipeline_.pop_front();
   }
   if (!p->status.ok()) {
@@ -413,10 +471,15 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   const GofPayload& payload = p->decoding->payload;
   labels_ = p->labels;
   labels_for_ = g;
-  // Every frame is written (without a look-ahead the last is not used).
-  frames_.resize((size_t{layout.frames} + 1) * stride);
-  reconstruct_gof(layout, payload, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame),
-                  frames_);
+  if (p->reconstructed) {
+    std::swap(frames_, p->frames);
+    if (spare_frames_.empty()) std::swap(spare_frames_, p->frames);
+  } else {
+    // Every frame is written (without a look-ahead the last is not used).
+    frames_.resize((size_t{layout.frames} + 1) * stride);
+    reconstruct_gof(layout, payload, value_shift(header_), labels_,
+                    g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame), frames_);
+  }
   // Its quantized values' buffer serves the GOF after next.
   spare_q_ = std::move(p->decoding->payload.q);
   if (layout.has_lookahead) {

@@ -94,6 +94,9 @@ class Decoder final : public FrameSource {
   std::shared_ptr<Pending> start_pending(uint32_t g, std::span<const uint8_t> labels_before,
                                          const std::shared_ptr<Pending>& previous);
   void submit_stream(const std::shared_ptr<Pending>& p, uint32_t k);
+  // With pipeline_mutex_ held: queues the reconstruction of `p` on the pool
+  // once every stream is decoded and frame 0 is known.
+  void maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uint32_t running);
   void cancel_pipeline();
 
   std::unique_ptr<ByteSource> source_;
@@ -122,6 +125,7 @@ class Decoder final : public FrameSource {
   std::condition_variable pipeline_changed_;
   std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
   HugeVector<int32_t> spare_q_;                  // a done GOF's buffer, reused
+  HugeVector<float> spare_frames_;               // frames of a GOF handed out before, reused
   std::vector<std::unique_ptr<SpatialScratch>> spare_scratch_;  // the jobs', reused
   bool pool_tried_ = false;
   std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes

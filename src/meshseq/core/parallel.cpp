@@ -81,6 +81,14 @@ void WorkerPool::submit(std::function<void()> job) {
   wake_.notify_one();
 }
 
+void WorkerPool::submit_first(std::function<void()> job) {
+  {
+    std::lock_guard lock(mutex_);
+    jobs_.push_front(std::move(job));
+  }
+  wake_.notify_one();
+}
+
 void WorkerPool::work() {
   for (;;) {
     std::function<void()> job;
@@ -99,6 +107,7 @@ struct WorkerPool::Threads {};
 std::unique_ptr<WorkerPool> WorkerPool::create(size_t) { return nullptr; }
 WorkerPool::~WorkerPool() = default;
 void WorkerPool::submit(std::function<void()> job) { job(); }
+void WorkerPool::submit_first(std::function<void()> job) { job(); }
 void WorkerPool::work() {}
 #endif
 

@@ -31,6 +31,8 @@ class WorkerPool {
   WorkerPool& operator=(const WorkerPool&) = delete;
 
   void submit(std::function<void()> job);
+  // Ahead of every job not started (work that something already waits for).
+  void submit_first(std::function<void()> job);
   size_t threads() const { return thread_count_; }
 
  private:
