@@ -8,6 +8,7 @@ option(MESHSEQ_BUILD_TOOLS "Build the meshseq command-line tool" ON)
 option(MESHSEQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MESHSEQ_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 option(MESHSEQ_DECODER_ONLY "Build only the decoder library (used for the WASM build)" OFF)
+option(MESHSEQ_PCH "Precompiled headers for the libraries and the tests (faster builds)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -42,6 +43,18 @@ if(MESHSEQ_BUILD_TESTS AND NOT MESHSEQ_DECODER_ONLY)
   include(GoogleTest)
 endif()
 
+# Precompiled headers (MESHSEQ_PCH): parsing the standard library, fmt and
+# GoogleTest costs 1-2 s per file, most of a test file's compilation. The
+# libraries precompile what nearly all their files include; every test
+# binary reuses one precompiled header (meshseq_test_pch, in
+# src/meshseq/CMakeLists.txt), so its flags must match the tests' (they do:
+# the tests' own definitions are only string macros the header never sees).
+if(EMSCRIPTEN)
+  set(MESHSEQ_PCH OFF)  # the WASM decoder: a few files, not worth the risk
+endif()
+set(MESHSEQ_PCH_HEADERS <algorithm> <array> <cstdint> <cstring> <functional> <memory> <mutex>
+    <span> <string> <string_view> <vector> <fmt/format.h>)
+
 # meshseq_add_test(NAME SOURCES... LIBS ...): one GoogleTest binary per
 # component, registered with ctest test by test.
 function(meshseq_add_test name)
@@ -51,6 +64,9 @@ function(meshseq_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} meshseq_testing GTest::gtest_main)
+  if(MESHSEQ_PCH)
+    target_precompile_headers(${name} REUSE_FROM meshseq_test_pch)
+  endif()
   # Tests that run the CLI need it built (testing.cpp knows its path).
   if(MESHSEQ_BUILD_TOOLS)
     add_dependencies(${name} meshseq)

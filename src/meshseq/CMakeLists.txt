@@ -14,6 +14,9 @@ target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/src)
 # few minutes of CI). The WASM build's fmt::fmt is header-only
 # (web/wasm/fmt).
 target_link_libraries(meshseq_dec PUBLIC fmt::fmt Threads::Threads)
+if(MESHSEQ_PCH)
+  target_precompile_headers(meshseq_dec PRIVATE ${MESHSEQ_PCH_HEADERS})
+endif()
 
 if(NOT MESHSEQ_DECODER_ONLY)
   find_package(TinyGLTF REQUIRED)
@@ -21,6 +24,9 @@ if(NOT MESHSEQ_DECODER_ONLY)
   add_library(meshseq_lib STATIC)
   set_target_properties(meshseq_lib PROPERTIES OUTPUT_NAME meshseq)
   target_link_libraries(meshseq_lib PUBLIC meshseq_dec PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  if(MESHSEQ_PCH)
+    target_precompile_headers(meshseq_lib PRIVATE ${MESHSEQ_PCH_HEADERS})
+  endif()
 
   # Helpers shared by the tests (temporary folders, data location, tiny meshes).
   if(MESHSEQ_BUILD_TESTS)
@@ -31,6 +37,12 @@ if(NOT MESHSEQ_DECODER_ONLY)
     target_compile_definitions(meshseq_testing PRIVATE
       "MESHSEQ_DEFAULT_DATA_DIR=\"${MESHSEQ_DATA_DIR}\""
       "MESHSEQ_DEFAULT_BINARY=\"${CMAKE_BINARY_DIR}/tools/meshseq\"")
+    if(MESHSEQ_PCH)
+      # The precompiled header every test binary reuses (meshseq_add_test).
+      add_library(meshseq_test_pch OBJECT testing/pch.cpp)
+      target_link_libraries(meshseq_test_pch PRIVATE meshseq_lib GTest::gtest_main)
+      target_precompile_headers(meshseq_test_pch PRIVATE ${MESHSEQ_PCH_HEADERS} <gtest/gtest.h>)
+    endif()
   endif()
 endif()
 
