@@ -7,7 +7,8 @@
 #            this is also the fuzz build (MESHSEQ_FUZZ=ON: clang, ASan, UBSan,
 #            libFuzzer's coverage, _GLIBCXX_ASSERTIONS), else g++ with
 #            MESHSEQ_SANITIZE=ON
-#   fuzz     each libFuzzer target over its committed corpus and regressions,
+#   fuzz     each libFuzzer target over its committed corpus and regressions
+#            (one target per core at a time),
 #            then a few seconds of mutation (scripts/fuzz.sh --smoke, in
 #            build-asan/); skipped with a note where clang++ is missing
 # MESHSEQ_TEST_STEPS="release asan fuzz" chooses steps (in that order);
@@ -46,7 +47,7 @@ for step in $steps; do
     fuzz)
       if command -v clang++ >/dev/null; then
         MESHSEQ_FUZZ_BUILD_DIR=$asan_build MESHSEQ_FUZZ_WITH_TESTS=1 \
-          scripts/fuzz.sh --smoke --time "${MESHSEQ_FUZZ_SECONDS:-5}"
+          scripts/fuzz.sh --smoke --time "${MESHSEQ_FUZZ_SECONDS:-5}" --jobs "$jobs"
       else
         echo "test.sh: clang++ not found: the fuzz smoke run is skipped (scripts/deps.sh installs clang)"
       fi
