@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Makes the files the web tests read, in $MESHSEQ_WEB_TEST_DIR, with the
 # native tool: the generated sample (demo: sample.glb, sample.msq) and, where
-# ../shared/data is present, chicken at KG 0.2 %; each .msq decoded natively to
+# ../shared/data is present, chicken at KG 0.2 % (each also with --profile
+# paper: NAME-paper.msq); each .msq decoded natively to
 # .pc2 (the bits the WASM decoder must equal) and evaluated (`eval --json`: the
 # KG error the viewer must show). Redone when the meshseq binary is newer.
 set -euo pipefail
@@ -21,6 +22,10 @@ if ! fresh "$dir/sample.eval.json"; then
   "$bin" convert -i "$dir/sample.glb" -o "$dir/sample.mdd" -y >/dev/null
   rm -rf "$dir/sample-obj"
   "$bin" convert -i "$dir/sample.glb" -o "$dir/sample-obj/" -y >/dev/null
+  # The paper profile codes its coefficients differently (multi-symbol
+  # models): the WASM decoder must equal the native one there too.
+  "$bin" encode -i "$dir/sample.glb" -o "$dir/sample-paper.msq" --profile paper --kg 0.2 -y >/dev/null
+  "$bin" decode -i "$dir/sample-paper.msq" -o "$dir/sample-paper.native.pc2" -y >/dev/null
 fi
 echo "prepare: sample ready"
 
@@ -30,6 +35,8 @@ if [ -f "$chicken/chicken.pc2" ] && [ -f "$chicken/chicken.obj" ]; then
     "$bin" encode -i "$chicken/chicken.pc2" --mesh "$chicken/chicken.obj" -o "$dir/chicken.msq" --kg 0.2 -y >/dev/null
     "$bin" decode -i "$dir/chicken.msq" -o "$dir/chicken.native.pc2" -y >/dev/null
     "$bin" eval -i "$chicken/chicken.pc2" -t "$dir/chicken.msq" --json >"$dir/chicken.eval.json"
+    "$bin" encode -i "$chicken/chicken.pc2" --mesh "$chicken/chicken.obj" -o "$dir/chicken-paper.msq" --profile paper --kg 0.2 -y >/dev/null
+    "$bin" decode -i "$dir/chicken-paper.msq" -o "$dir/chicken-paper.native.pc2" -y >/dev/null
   fi
   echo "prepare: chicken ready"
 else

@@ -1,5 +1,5 @@
 // The WASM decoder (web/msq.js over web/dist) against the native one: every
-// position bit for bit, on the generated sample and on chicken; the header;
+// position bit for bit, on the generated sample and on chicken (both profiles); the header;
 // damaged files; and the JavaScript KG error against `meshseq eval`.
 // Files come from prepare.sh in $MESHSEQ_WEB_TEST_DIR (ctest fixture web_data).
 import assert from 'node:assert/strict';
@@ -54,8 +54,8 @@ function need(t, file, why) {
   return true;
 }
 
-for (const name of ['sample', 'chicken']) {
-  const why = name === 'chicken' ? `needs ${dataDir}/chicken` : 'run web/test/prepare.sh';
+for (const name of ['sample', 'chicken', 'sample-paper', 'chicken-paper']) {
+  const why = name.startsWith('chicken') ? `needs ${dataDir}/chicken` : 'run web/test/prepare.sh';
   test(`${name}: WASM positions equal the native decoder's bit for bit`, async (t) => {
     if (!need(t, `${name}.msq`, why)) return;
     const file = await MsqFile.open(arrayBuffer(path.join(dir, `${name}.msq`)), { name: `${name}.msq` });
