@@ -75,6 +75,19 @@ TEST(CodecCli, EncodeDecodeInfoAndEval) {
   EXPECT_EQ(run_meshseq({"decode", "-i", msq, "-o", out, "-y"}).exit_code, 0);
 }
 
+// -v into a pipe (not a terminal): one progress line per update, each ending
+// with a newline, the last at 100 %; no carriage returns.
+TEST(CodecCli, VerboseProgressIntoAPipeIsOneLinePerUpdate) {
+  TempDir dir;
+  const std::string in = write_sample(dir);
+  auto e = run_meshseq({"encode", "-i", in, "-o", dir.file("v.msq"), "--quality", "6", "--gof", "8", "--levels", "3", "-v"});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(e.err.find('\r'), std::string::npos) << e.err;
+  // 40 frames in GOFs of 8: five updates.
+  EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 5) << e.err;
+  EXPECT_NE(e.err.find("meshseq: encoded 40 of 40 frames (100 %)\n"), std::string::npos) << e.err;
+}
+
 // The encode report and `info` list every subband: step, model (GGD sigma
 // and shape), predicted bits, and the actual bits of each level's stream.
 TEST(CodecCli, SubbandReportsInEncodeAndInfo) {

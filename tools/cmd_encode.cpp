@@ -1,4 +1,6 @@
 // meshseq encode: compress an animation into a .msq file.
+#include <unistd.h>
+
 #include <cstdio>
 #include <map>
 
@@ -37,9 +39,13 @@ int run_encode(const EncodeArgs& a) {
   auto source = io::open_source(a.input, so);
   if (!source.ok()) return report(source.status());
   if (a.verbose) {
-    options.progress = [](uint32_t done, uint32_t total) {
-      std::fprintf(stderr, "\rmeshseq: encoded %u of %u frames (%.0f %%)", done, total, 100.0 * done / total);
-      if (done == total) std::fprintf(stderr, "\n");
+    // On a terminal one line redrawn in place; into a log or a pipe one line
+    // per update (carriage returns would pile up on a single line there).
+    const bool terminal = isatty(STDERR_FILENO) == 1;
+    options.progress = [terminal](uint32_t done, uint32_t total) {
+      std::fprintf(stderr, terminal ? "\rmeshseq: encoded %u of %u frames (%.0f %%)" : "meshseq: encoded %u of %u frames (%.0f %%)\n",
+                   done, total, 100.0 * done / total);
+      if (terminal && done == total) std::fprintf(stderr, "\n");
     };
   }
   auto result = codec::encode_file(**source, a.output, a.overwrite, options);
