@@ -554,16 +554,24 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
     const int32_t* approx_ref = approx_prev.empty() ? ref : approx_prev.data();
     // Every candidate's cost, estimated on every 4th vertex (the choice needs
     // the trend only), all axes and candidates in one pass.
+    // The neighbour sums once per vertex, shared by every candidate (what
+    // predict3() would compute for each: the same predictions, a quarter of
+    // the work).
     uint64_t cost[kPredictorCount][3] = {};
     for (uint32_t j = 0; j < n; j += 4) {
+      const uint32_t* nb = g.neighbours.data() + g.offsets[j];
+      const uint32_t count = g.offsets[j + 1] - g.offsets[j];
+      NeighbourSums sums;
+      if (ref) {
+        sum_neighbours<true, true, false>(nb, count, approx.data(), approx_ref, nullptr, sums);
+      } else {
+        sum_neighbours<true, false, false>(nb, count, approx.data(), approx_ref, nullptr, sums);
+      }
       for (Predictor p : candidates) {
         if (is_temporal(p) && !ref) continue;
-        const Predictor same[3] = {p, p, p};
-        int64_t pred[3];
-        predict3(same, approx.data(), approx_ref, g, j, lf, pred);
         for (int axis = 0; axis < 3; ++axis) {
-          cost[static_cast<size_t>(p)][axis] +=
-              residual_cost((value_at(approx.data(), j, axis) - pred[axis]) / kFractionOne);
+          const int64_t pred = predict_axis(p, axis, sums, count, approx.data(), approx_ref, g.parallelogram[j], j, lf);
+          cost[static_cast<size_t>(p)][axis] += residual_cost((value_at(approx.data(), j, axis) - pred) / kFractionOne);
         }
       }
     }
