@@ -43,9 +43,8 @@ int run_encode(const EncodeArgs& a) {
     // per update (carriage returns would pile up on a single line there).
     const bool terminal = isatty(STDERR_FILENO) == 1;
     options.progress = [terminal](uint32_t done, uint32_t total) {
-      std::fprintf(stderr, terminal ? "\rmeshseq: encoded %u of %u frames (%.0f %%)" : "meshseq: encoded %u of %u frames (%.0f %%)\n",
-                   done, total, 100.0 * done / total);
-      if (terminal && done == total) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "%smeshseq: encoded %u of %u frames (%.0f %%)%s", terminal ? "\r" : "", done, total,
+                   100.0 * done / total, terminal && done < total ? "" : "\n");
     };
   }
   auto result = codec::encode_file(**source, a.output, a.overwrite, options);

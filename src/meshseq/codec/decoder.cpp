@@ -335,10 +335,7 @@ void Decoder::maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uin
       try {
         // Every stream is done: their results are read-only from here.
         if (p->decoding->status().ok()) {
-          const GofLayout layout = gof_layout_for(header_, p->g);
-          p->frames.resize((size_t{layout.frames} + 1) * info_.floats_per_frame());
-          reconstruct_gof(layout, p->decoding->payload, value_shift(header_), p->labels,
-                          p->g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame), p->frames);
+          reconstruct(*p, p->frames);
           ok = true;
         }
       } catch (...) {
@@ -350,6 +347,14 @@ void Decoder::maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uin
     --p->remaining;
     pipeline_changed_.notify_all();
   });
+}
+
+void Decoder::reconstruct(const Pending& p, HugeVector<float>& frames) const {
+  const GofLayout layout = gof_layout_for(header_, p.g);
+  // Every frame is written (without a look-ahead the last is not used).
+  frames.resize((size_t{layout.frames} + 1) * info_.floats_per_frame());
+  reconstruct_gof(layout, p.decoding->payload, value_shift(header_), p.labels,
+                  p.g == 0 ? std::span<const float>() : std::span<const float>(p.first_frame), frames);
 }
 
 std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<const uint8_t> labels_before,
@@ -468,17 +473,13 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
     cancel_pipeline();
     return s.context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
   }
-  const GofPayload& payload = p->decoding->payload;
   labels_ = p->labels;
   labels_for_ = g;
   if (p->reconstructed) {
     std::swap(frames_, p->frames);
     if (spare_frames_.empty()) std::swap(spare_frames_, p->frames);
   } else {
-    // Every frame is written (without a look-ahead the last is not used).
-    frames_.resize((size_t{layout.frames} + 1) * stride);
-    reconstruct_gof(layout, payload, value_shift(header_), labels_,
-                    g == 0 ? std::span<const float>() : std::span<const float>(p->first_frame), frames_);
+    reconstruct(*p, frames_);
   }
   // Its quantized values' buffer serves the GOF after next.
   spare_q_ = std::move(p->decoding->payload.q);

@@ -97,6 +97,8 @@ class Decoder final : public FrameSource {
   // With pipeline_mutex_ held: queues the reconstruction of `p` on the pool
   // once every stream is decoded and frame 0 is known.
   void maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uint32_t running);
+  // Inverse transform of a decoded GOF into `frames` (resized to frames + 1).
+  void reconstruct(const Pending& p, HugeVector<float>& frames) const;
   void cancel_pipeline();
 
   std::unique_ptr<ByteSource> source_;

@@ -553,10 +553,8 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
     }
     const int32_t* approx_ref = approx_prev.empty() ? ref : approx_prev.data();
     // Every candidate's cost, estimated on every 4th vertex (the choice needs
-    // the trend only), all axes and candidates in one pass.
-    // The neighbour sums once per vertex, shared by every candidate (what
-    // predict3() would compute for each: the same predictions, a quarter of
-    // the work).
+    // the trend only), all axes and candidates in one pass, from neighbour
+    // sums computed once per vertex (the predictions predict3() gives).
     uint64_t cost[kPredictorCount][3] = {};
     for (uint32_t j = 0; j < n; j += 4) {
       const uint32_t* nb = g.neighbours.data() + g.offsets[j];

@@ -41,6 +41,14 @@ constexpr std::array<uint8_t, 128> make_shift_table() {
   }
   return t;
 }
+// The adaptation shift of a context that has seen `seen` symbols, counting
+// this one: ceil(log2(seen + 2)) clamped to [2, kMaxAdaptShift].
+[[gnu::always_inline]] inline int next_adapt_shift(uint32_t& seen) {
+  static constexpr auto kShiftForSeen = make_shift_table();
+  const int shift = seen < 128 ? kShiftForSeen[seen] : kMaxAdaptShift;
+  seen += seen < 128;
+  return shift;
+}
 }  // namespace detail
 
 // One adaptive binary context: the probability that the next bit is 0.
@@ -48,11 +56,8 @@ struct BitModel {
   uint32_t p0 = kProbOne / 2;
   uint32_t seen = 0;
 
-  // shift = ceil(log2(seen + 2)) clamped to [2, kMaxAdaptShift].
   [[gnu::always_inline]] void update(int bit) {
-    static constexpr auto kShiftForSeen = detail::make_shift_table();
-    const int shift = seen < 128 ? kShiftForSeen[seen] : kMaxAdaptShift;
-    seen += seen < 128;
+    const int shift = detail::next_adapt_shift(seen);
     // Both moves computed, one kept: no branch on the (unpredictable) bit.
     const uint32_t down = p0 >> shift, up = (kProbOne - p0) >> shift;
     p0 = bit ? p0 - down : p0 + up;
@@ -65,7 +70,7 @@ struct BitModel {
 // one range-coder step per symbol instead of a chain of binary decisions).
 // cdf[i] = 2^15 x P(symbol < i) for i = 0..N-1 (cdf[0] = 0); it moves
 // towards each coded symbol by 1/2^shift of the distance, the shift growing
-// with the symbols seen as for BitModel (1/4, 1/8, ... 1/2^kMaxShift).
+// with the symbols seen as for BitModel (1/4, 1/8, ... 1/2^kMaxAdaptShift).
 // The coder gives every symbol at least 2^-kSymbolFloorBits of the range
 // whatever the cdf says, so no symbol is ever impossible (with N <= 32 the
 // floors take at most 1/1024 of the range). Decoding searches the edges
@@ -76,7 +81,7 @@ inline constexpr int kSymbolProbBits = 15;
 inline constexpr uint32_t kSymbolProbOne = 1u << kSymbolProbBits;
 inline constexpr int kSymbolFloorBits = 15;
 
-template <int N, int kMaxShift = 7>
+template <int N>
 struct SymbolModel {
   static_assert(N >= 8 && N <= 32 && (N & (N - 1)) == 0, "N: a power of two, 8..32");
   static constexpr int kSymbols = N;
@@ -87,9 +92,7 @@ struct SymbolModel {
     for (int i = 0; i < N; ++i) cdf[i] = static_cast<uint16_t>(i * (kSymbolProbOne / N));
   }
   [[gnu::always_inline]] void update(int symbol) {
-    static constexpr auto kShiftForSeen = detail::make_shift_table();
-    const int shift = seen < 128 ? (kShiftForSeen[seen] < kMaxShift ? kShiftForSeen[seen] : kMaxShift) : kMaxShift;
-    seen += seen < 128;
+    const int shift = detail::next_adapt_shift(seen);
     // Every entry with one formula, 8 at a time (GCC / Clang vector
     // extensions; plain SSE2 or WASM code): those above the symbol rise
     // towards 1, the others fall towards 0, both rounded away from c so that
@@ -125,8 +128,8 @@ struct SymbolSplit {
     const uint32_t floor = range >> kSymbolFloorBits;
     return {(range - N * floor) >> kSymbolProbBits, floor};
   }
-  template <int N, int S>
-  [[gnu::always_inline]] uint32_t edge(const SymbolModel<N, S>& m, int i) const {
+  template <int N>
+  [[gnu::always_inline]] uint32_t edge(const SymbolModel<N>& m, int i) const {
     return r * m.cdf[i] + static_cast<uint32_t>(i) * floor;
   }
 };
@@ -145,43 +148,31 @@ class RangeEncoder {
       range_ = bound;
     }
     m.update(bit);
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      shift_low();
-    }
+    normalize();
   }
   // One symbol of a multi-symbol model.
-  template <int N, int S>
-  void encode(SymbolModel<N, S>& m, int symbol) {
+  template <int N>
+  void encode(SymbolModel<N>& m, int symbol) {
     const auto split = detail::SymbolSplit::of<N>(range_);
     const uint32_t lo = symbol == 0 ? 0 : split.edge(m, symbol);
     const uint32_t hi = symbol == N - 1 ? range_ : split.edge(m, symbol + 1);
     low_ += lo;
     range_ = hi - lo;
     m.update(symbol);
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      shift_low();
-    }
+    normalize();
   }
   // n equiprobable bits (n <= 16) in one step; the decoder divides once.
   void encode_bits(uint32_t value, int n) {
     range_ >>= n;
     low_ += uint64_t{value} * range_;
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      shift_low();
-    }
+    normalize();
   }
   // Equiprobable bits, most significant first (nbits <= 24 per call).
   void encode_raw(uint32_t value, int nbits) {
     for (int i = nbits - 1; i >= 0; --i) {
       range_ >>= 1;
       if ((value >> i) & 1) low_ += range_;
-      while (range_ < kTopValue) {
-        range_ <<= 8;
-        shift_low();
-      }
+      normalize();
     }
   }
 
@@ -194,6 +185,13 @@ class RangeEncoder {
   size_t size_estimate() const { return bytes_.size() + cache_size_ + 4; }
 
  private:
+  // Keeps the range above 2^24, a byte at a time.
+  [[gnu::always_inline]] void normalize() {
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      shift_low();
+    }
+  }
   void shift_low() {
     if (static_cast<uint32_t>(low_) < 0xFF000000u || (low_ >> 32) != 0) {
       const uint8_t carry = static_cast<uint8_t>(low_ >> 32);
@@ -229,16 +227,12 @@ class RangeDecoder {
     code_ -= bound & (0u - static_cast<uint32_t>(bit));
     range_ = bit ? range_ - bound : bound;
     m.update(bit);
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      code_ = (code_ << 8) | next_byte();
-    }
+    normalize();
     return bit;
   }
-  // One symbol of a multi-symbol model: a branch-free binary search for the
-  // last edge at or below the code (N a power of two).
-  template <int N, int S>
-  [[gnu::always_inline]] int decode(SymbolModel<N, S>& m) {
+  // One symbol of a multi-symbol model: the last edge at or below the code.
+  template <int N>
+  [[gnu::always_inline]] int decode(SymbolModel<N>& m) {
     const auto split = detail::SymbolSplit::of<N>(range_);
     int s = 0;
     uint32_t lo = 0, hi = range_;
@@ -266,10 +260,7 @@ class RangeDecoder {
     code_ -= lo;
     range_ = hi - lo;
     m.update(s);
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      code_ = (code_ << 8) | next_byte();
-    }
+    normalize();
     return s;
   }
   // The n bits of encode_bits (n <= 16). Corrupt data can make the quotient
@@ -281,10 +272,7 @@ class RangeDecoder {
     const uint32_t max = (1u << n) - 1;
     v = v > max ? max : v;
     code_ -= v * range_;
-    while (range_ < kTopValue) {
-      range_ <<= 8;
-      code_ = (code_ << 8) | next_byte();
-    }
+    normalize();
     return v;
   }
   uint32_t decode_raw(int nbits) {
@@ -294,10 +282,7 @@ class RangeDecoder {
       uint32_t bit = code_ >= range_ ? 1u : 0u;
       if (bit) code_ -= range_;
       v = (v << 1) | bit;
-      while (range_ < kTopValue) {
-        range_ <<= 8;
-        code_ = (code_ << 8) | next_byte();
-      }
+      normalize();
     }
     return v;
   }
@@ -311,6 +296,12 @@ class RangeDecoder {
   bool finished_exactly() const { return !overrun() && pos_ == data_.size(); }
 
  private:
+  [[gnu::always_inline]] void normalize() {
+    while (range_ < kTopValue) {
+      range_ <<= 8;
+      code_ = (code_ << 8) | next_byte();
+    }
+  }
   uint8_t next_byte() {
     if (pos_ < data_.size()) return data_[pos_++];
     if (overrun_ < 0xFFFFFFFFu) ++overrun_;
