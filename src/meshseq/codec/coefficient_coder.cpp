@@ -112,8 +112,10 @@ struct Decoding {
 using HfTokens = MagnitudeTokens<16, 3, kMaxQuantized>;
 constexpr int kHfBuckets = 9;
 
-inline int hf_bucket(uint32_t s) {
-  // s = 2a + 2b + d
+// The bucket of s = 2a + 2b + d (each of a, b, d at most 64), by table: the
+// bucket is what branch prediction cannot guess.
+constexpr uint32_t kHfMaxSum = 5 * 64;
+constexpr int hf_bucket_of(uint32_t s) {
   if (s < 3) return static_cast<int>(s);  // 0, 1, 2
   if (s < 5) return 3;
   if (s < 8) return 4;
@@ -122,6 +124,12 @@ inline int hf_bucket(uint32_t s) {
   if (s < 48) return 7;
   return 8;
 }
+constexpr auto kHfBucket = [] {
+  std::array<uint8_t, kHfMaxSum + 1> t{};
+  for (uint32_t s = 0; s <= kHfMaxSum; ++s) t[s] = static_cast<uint8_t>(hf_bucket_of(s));
+  return t;
+}();
+inline int hf_bucket(uint32_t s) { return kHfBucket[s]; }
 
 struct HfContexts {
   std::array<std::array<SymbolModel<HfTokens::kSymbols>, kHfBuckets>, 3> mag{};
@@ -145,7 +153,7 @@ bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFr
         const uint32_t b = magnitude(b_val);
         const uint32_t s = 2 * a_prev[axis] + 2 * (b > 64 ? 64 : b) + d;
         const int bucket = hf_bucket(s);
-        const int sign_ctx = b_val == 0 ? 0 : (b_val > 0 ? 1 : 2);
+        const int sign_ctx = static_cast<int>(b_val > 0) | static_cast<int>(b_val < 0) << 1;  // 0, 1 (+), 2 (-)
         if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][sign_ctx],
                                            v[axis])) {
           return false;

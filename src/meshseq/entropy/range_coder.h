@@ -19,6 +19,7 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstring>
 #include <cstdint>
 #include <span>
@@ -224,8 +225,11 @@ class RangeDecoder {
     const uint32_t bound = static_cast<uint32_t>((uint64_t{range_} * m.p0) >> kProbBits);
     // Branch-free: the decoded bit is what branch prediction cannot guess.
     const int bit = code_ >= bound;
-    code_ -= bound & (0u - static_cast<uint32_t>(bit));
-    range_ = bit ? range_ - bound : bound;
+    const uint32_t mask = 0u - static_cast<uint32_t>(bit);
+    code_ -= bound & mask;
+    // bit ? range - bound : bound, as arithmetic (compilers turn the
+    // conditional into a branch).
+    range_ = bound + ((range_ - 2 * bound) & mask);
     m.update(bit);
     normalize();
     return bit;
@@ -297,6 +301,19 @@ class RangeDecoder {
 
  private:
   [[gnu::always_inline]] void normalize() {
+    // The bytes needed to bring the range back above 2^24 (0 to 3), read in
+    // one step without a branch on the (unpredictable) count while 4 bytes
+    // remain; byte by byte near the end.
+    const int n = std::countl_zero(range_) >> 3;
+    if (pos_ + 4 <= data_.size()) [[likely]] {
+      uint32_t w;
+      std::memcpy(&w, data_.data() + pos_, 4);
+      if constexpr (std::endian::native == std::endian::little) w = __builtin_bswap32(w);
+      code_ = static_cast<uint32_t>((uint64_t{code_} << (8 * n)) | (uint64_t{w} >> (32 - 8 * n)));
+      range_ <<= 8 * n;
+      pos_ += static_cast<size_t>(n);
+      return;
+    }
     while (range_ < kTopValue) {
       range_ <<= 8;
       code_ = (code_ << 8) | next_byte();
