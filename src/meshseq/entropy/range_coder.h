@@ -59,9 +59,10 @@ struct BitModel {
 
   [[gnu::always_inline]] void update(int bit) {
     const int shift = detail::next_adapt_shift(seen);
-    // Both moves computed, one kept: no branch on the (unpredictable) bit.
+    // Both moves computed, one kept by a mask: no branch on the
+    // (unpredictable) bit, which compilers make of a conditional here.
     const uint32_t down = p0 >> shift, up = (kProbOne - p0) >> shift;
-    p0 = bit ? p0 - down : p0 + up;
+    p0 = p0 + up - ((up + down) & (0u - static_cast<uint32_t>(bit != 0)));
   }
   // Estimated cost in 1/256 bits of coding `bit` now (for encoder decisions).
   uint32_t cost(int bit) const;
@@ -243,6 +244,8 @@ class RangeDecoder {
     if constexpr (N <= 16) {
       // Upwards from 0: the small symbols are the frequent ones, and each
       // edge is computed without waiting for the previous comparison.
+      // (Counting the edges at or below the code without a branch was
+      // measured 25 % slower on the paper profile's HF.)
       for (; s < N - 1; ++s) {
         const uint32_t e = split.edge(m, s + 1);
         if (code_ < e) {
