@@ -33,9 +33,9 @@ inline constexpr int kMaxAdaptShift = 7;
 inline constexpr uint32_t kTopValue = 1u << 24;
 
 namespace detail {
-constexpr std::array<uint8_t, 128> make_shift_table() {
-  std::array<uint8_t, 128> t{};
-  for (uint32_t seen = 0; seen < 128; ++seen) {
+constexpr std::array<uint8_t, 129> make_shift_table() {
+  std::array<uint8_t, 129> t{};
+  for (uint32_t seen = 0; seen <= 128; ++seen) {
     int shift = 2;
     while ((1u << shift) < seen + 2 && shift < kMaxAdaptShift) ++shift;
     t[seen] = static_cast<uint8_t>(shift);
@@ -46,7 +46,8 @@ constexpr std::array<uint8_t, 128> make_shift_table() {
 // this one: ceil(log2(seen + 2)) clamped to [2, kMaxAdaptShift].
 [[gnu::always_inline]] inline int next_adapt_shift(uint32_t& seen) {
   static constexpr auto kShiftForSeen = make_shift_table();
-  const int shift = seen < 128 ? kShiftForSeen[seen] : kMaxAdaptShift;
+  // `seen` stops at 128, whose entry is kMaxAdaptShift (no compare here).
+  const int shift = kShiftForSeen[seen];
   seen += seen < 128;
   return shift;
 }
@@ -307,12 +308,13 @@ class RangeDecoder {
     // The bytes needed to bring the range back above 2^24 (0 to 3), read in
     // one step without a branch on the (unpredictable) count while 4 bytes
     // remain; byte by byte near the end.
-    const int n = std::countl_zero(range_) >> 3;
+    // The range is never 0 (every interval is at least 2^8 wide).
+    const int n = __builtin_clz(range_) >> 3;
     if (pos_ + 4 <= data_.size()) [[likely]] {
       uint32_t w;
       std::memcpy(&w, data_.data() + pos_, 4);
       if constexpr (std::endian::native == std::endian::little) w = __builtin_bswap32(w);
-      code_ = static_cast<uint32_t>((uint64_t{code_} << (8 * n)) | (uint64_t{w} >> (32 - 8 * n)));
+      code_ = static_cast<uint32_t>((uint64_t{code_} << 32 | w) >> (32 - 8 * n));
       range_ <<= 8 * n;
       pos_ += static_cast<size_t>(n);
       return;
