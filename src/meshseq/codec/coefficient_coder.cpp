@@ -63,8 +63,9 @@ struct Encoding {
   static constexpr bool kDecoding = false;
   RangeEncoder enc;
   template <typename Tokens, typename Model>
-  [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v) {
+  [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v, uint32_t* magnitude_out) {
     const uint32_t m = magnitude(v);
+    *magnitude_out = m;
     int raw_bits = 0;
     uint32_t raw = 0;
     const int t = Tokens::token(m, &raw_bits, &raw);
@@ -83,13 +84,14 @@ struct Decoding {
   static constexpr bool kDecoding = true;
   RangeDecoder dec;
   template <typename Tokens, typename Model>
-  [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v) {
+  [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v, uint32_t* magnitude_out) {
     const int t = dec.decode(mag);
     uint32_t m;
     if (t < static_cast<int>(Tokens::kDirect)) {
       m = static_cast<uint32_t>(t);
       if (m == 0) {
         v = 0;
+        *magnitude_out = 0;
         return true;
       }
     } else if (t < Tokens::kEscape) {
@@ -103,6 +105,7 @@ struct Decoding {
     }
     const int32_t value = static_cast<int32_t>(m);
     v = dec.decode(sign) ? -value : value;
+    *magnitude_out = m;
     return true;
   }
 };
@@ -141,26 +144,36 @@ template <typename Coder>
 bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFrame>& frames,
                  std::span<const uint32_t> order) {
   auto ctx = std::make_unique<HfContexts>();
+  // What the contexts take from the level's previous frame, per value, in
+  // one pass over that frame: 2 min(|b|, 64) in bits 0-7, the sign context
+  // in bits 8-9 (all zero before the first frame).
+  std::vector<uint16_t> before(frames.empty() ? 0 : stride, 0);
   const int32_t* prev_frame = nullptr;
   for (const HfFrame& f : frames) {
     int32_t* cur = q + size_t{f.t} * stride;
-    uint32_t a_prev[3] = {0, 0, 0};
+    if (prev_frame) {
+      for (size_t j = 0; j < stride; ++j) {
+        const int32_t b = prev_frame[j];
+        const uint32_t m = magnitude(b);
+        const uint32_t sign_ctx = static_cast<uint32_t>(b > 0) | static_cast<uint32_t>(b < 0) << 1;  // 0, 1 (+), 2 (-)
+        before[j] = static_cast<uint16_t>(2 * (m > 64 ? 64 : m) | sign_ctx << 8);
+      }
+    }
+    uint32_t a2[3] = {0, 0, 0};  // 2a per axis
     for (uint32_t i : order) {
       int32_t* v = cur + 3 * size_t{i};
+      const uint16_t* b = before.data() + 3 * size_t{i};
       uint32_t d = 0;
       for (int axis = 0; axis < 3; ++axis) {
-        int32_t b_val = prev_frame ? prev_frame[3 * size_t{i} + axis] : 0;
-        const uint32_t b = magnitude(b_val);
-        const uint32_t s = 2 * a_prev[axis] + 2 * (b > 64 ? 64 : b) + d;
-        const int bucket = hf_bucket(s);
-        const int sign_ctx = static_cast<int>(b_val > 0) | static_cast<int>(b_val < 0) << 1;  // 0, 1 (+), 2 (-)
-        if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][sign_ctx],
-                                           v[axis])) {
+        const uint32_t c = b[axis];
+        const int bucket = hf_bucket(a2[axis] + (c & 0xFF) + d);
+        uint32_t m = 0;
+        if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][c >> 8],
+                                           v[axis], &m)) {
           return false;
         }
-        const uint32_t m = magnitude(v[axis]);
-        a_prev[axis] = m > 64 ? 64 : m;
-        d = a_prev[axis];
+        d = m > 64 ? 64 : m;
+        a2[axis] = 2 * d;
       }
     }
     prev_frame = cur;
@@ -200,15 +213,16 @@ bool traverse_lf(Coder& coder, int32_t* q, size_t stride, std::span<const uint32
         const int bucket = lf_bucket(previous_diff[axis]);
         // Differences of values within +-kMaxQuantized fit in int32.
         int32_t diff = v[axis] - previous[axis];
+        uint32_t m = 0;
         if (!coder.template code<LfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][bucket],
-                                           diff)) {
+                                           diff, &m)) {
           return false;
         }
         const int64_t value = int64_t{previous[axis]} + diff;
         if (value > kMaxQuantized || value < -kMaxQuantized) return false;
         if constexpr (Coder::kDecoding) v[axis] = static_cast<int32_t>(value);
         previous[axis] = static_cast<int32_t>(value);
-        previous_diff[axis] = magnitude(diff);
+        previous_diff[axis] = m;
       }
     }
   }
