@@ -158,8 +158,8 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   return d;
 }
 
-StatusOr<std::vector<uint8_t>> Decoder::read_gof_chunk(uint32_t g) const {
-  std::vector<uint8_t> payload;
+StatusOr<std::vector<uint8_t>> Decoder::read_gof_chunk(uint32_t g, std::vector<uint8_t> buffer) const {
+  std::vector<uint8_t> payload = std::move(buffer);
   uint64_t next = 0;
   MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, gof_offsets_[g], ChunkType::kGof, &payload, &next));
   const uint64_t expected_end = g + 1 < gof_offsets_.size() ? gof_offsets_[g + 1] : index_offset_;
@@ -361,7 +361,8 @@ std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<c
                                                          const std::shared_ptr<Pending>& previous) {
   auto p = std::make_shared<Pending>();
   p->g = g;
-  auto bytes = read_gof_chunk(g);
+  auto bytes = read_gof_chunk(g, std::move(spare_bytes_));
+  spare_bytes_.clear();
   if (!bytes.ok()) {
     p->status = std::move(bytes).take_status();
     return p;
@@ -481,8 +482,10 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   } else {
     reconstruct(*p, frames_);
   }
-  // Its quantized values' buffer serves the GOF after next.
+  // Its quantized values' buffer and its chunk's serve the GOF after next
+  // (every job of p is done: nothing reads them any more).
   spare_q_ = std::move(p->decoding->payload.q);
+  spare_bytes_ = std::move(p->bytes);
   if (layout.has_lookahead) {
     first_frame_.assign(frames_.end() - static_cast<std::ptrdiff_t>(stride), frames_.end());
     first_frame_for_ = g + 1;

@@ -84,7 +84,8 @@ class Decoder final : public FrameSource {
                                                            const DecoderLimits& limits);
   StatusOr<std::span<const float>> decode_gof_unguarded(uint32_t g);
   StatusOr<FileReport> report_unguarded() const;
-  StatusOr<std::vector<uint8_t>> read_gof_chunk(uint32_t g) const;
+  // `buffer`: storage to reuse (its capacity), or empty.
+  StatusOr<std::vector<uint8_t>> read_gof_chunk(uint32_t g, std::vector<uint8_t> buffer = {}) const;
   Status prepare_labels(uint32_t g);
   Status prepare_first_frame(uint32_t g);
 
@@ -128,6 +129,7 @@ class Decoder final : public FrameSource {
   std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
   HugeVector<int32_t> spare_q_;                  // a done GOF's buffer, reused
   HugeVector<float> spare_frames_;               // frames of a GOF handed out before, reused
+  std::vector<uint8_t> spare_bytes_;             // a done GOF's chunk, reused (fresh pages cost faults)
   std::vector<std::unique_ptr<SpatialScratch>> spare_scratch_;  // the jobs', reused
   bool pool_tried_ = false;
   std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes
