@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "meshseq/core/target_clones.h"
 #include "meshseq/entropy/integer_coder.h"
 
 namespace meshseq::codec {
@@ -140,8 +141,10 @@ struct HfContexts {
   std::array<std::array<BitModel, 3>, 3> sign{};
 };
 
+// Inlined into each caller, so that the decoder's clones (MESHSEQ_HOT_CLONES)
+// compile the whole traversal for their target.
 template <typename Coder>
-bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFrame>& frames,
+[[gnu::always_inline]] inline bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFrame>& frames,
                  std::span<const uint32_t> order) {
   auto ctx = std::make_unique<HfContexts>();
   // What the contexts take from the level's previous frame, per value, in
@@ -200,7 +203,7 @@ struct LfContexts {
 };
 
 template <typename Coder>
-bool traverse_lf(Coder& coder, int32_t* q, size_t stride, std::span<const uint32_t> lf_frames,
+[[gnu::always_inline]] inline bool traverse_lf(Coder& coder, int32_t* q, size_t stride, std::span<const uint32_t> lf_frames,
                  std::span<const uint32_t> order) {
   auto ctx = std::make_unique<LfContexts>();
   for (uint32_t t : lf_frames) {
@@ -240,6 +243,7 @@ std::vector<uint8_t> encode_hf_level(std::span<const int32_t> q, size_t stride,
   return e.enc.finish();
 }
 
+MESHSEQ_HOT_CLONES
 bool decode_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
                      const std::vector<HfFrame>& frames, std::span<const uint32_t> order) {
   Decoding d{RangeDecoder(bytes)};
@@ -255,6 +259,7 @@ std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride,
   return e.enc.finish();
 }
 
+MESHSEQ_HOT_CLONES
 bool decode_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
                       std::span<const uint32_t> lf_frames, std::span<const uint32_t> order) {
   Decoding d{RangeDecoder(bytes)};
