@@ -48,23 +48,4 @@ CodingGraph make_breadth_first_graph(const Connectivity& c);
 // Touma-Gotsman traversal's.
 CodingGraph make_graph_in_order(const Connectivity& c, std::span<const uint32_t> order);
 
-// make_graph_in_order() in two steps, for a decoder that has the
-// connectivity numbered by coding position before it knows which vertex each
-// position is (the Touma-Gotsman decoder numbers the vertices in traversal
-// order, and the permutation back to the input order comes after: the graph
-// can be built meanwhile). make_graph_in_positions() takes the triangles
-// numbered by position and does all but the one choice that depends on the
-// input numbering (a parallelogram's third vertex where several qualify: the
-// one of lowest input index), which finish_graph() makes once `order` is
-// known. make_graph_in_order(c, order) is computed this way, from c
-// renumbered by position.
-struct PartialCodingGraph {
-  CodingGraph graph;                     // order and position empty
-  std::vector<uint32_t> tie_positions;   // positions whose parallelogram ties
-  std::vector<uint32_t> tie_offsets{0};  // their candidates (CSR)
-  std::vector<uint32_t> tie_candidates;  // positions, increasing
-};
-PartialCodingGraph make_graph_in_positions(const Connectivity& by_position);
-CodingGraph finish_graph(PartialCodingGraph partial, std::span<const uint32_t> order);
-
 }  // namespace meshseq::codec

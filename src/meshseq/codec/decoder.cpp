@@ -3,10 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <numeric>
-#include <optional>
 #include <thread>
-
-#include "meshseq/codec/coding_graph.h"
 
 namespace meshseq::codec {
 
@@ -100,42 +97,7 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   MESHSEQ_RETURN_IF_ERROR(read_chunk(src, connectivity_offset, ChunkType::kConnectivity, &payload, &next));
   connectivity::DecodeLimits climits;
   climits.max_vertices = limits.max_vertices;
-  // The default profile's coding graph in traversal order (what
-  // coding_graph_for() builds) needs only the faces in that order: a second
-  // thread builds it while the vertex permutation decodes, and finish_graph()
-  // completes it (samba: the 3 ms of the graph off the opening's 10). Where
-  // that cannot be (one thread, no threads, no permutation, an error), the
-  // graph is built after, as before.
-  std::optional<PartialCodingGraph> partial_graph;
-  bool graph_failed = false;
-  std::thread graph_thread;
-  struct Joiner {
-    std::thread& t;
-    ~Joiner() {
-      if (t.joinable()) t.join();
-    }
-  } joiner{graph_thread};
-  connectivity::BeforePermutation before_permutation;
-#if !defined(__EMSCRIPTEN__)
-  if (d->header_.profile != Profile::kPaper && d->header_.traversal_order && limits.threads != 1 &&
-      std::thread::hardware_concurrency() > 1) {
-    before_permutation = [&](const Connectivity& in_traversal_order) {
-      try {
-        graph_thread = std::thread([&partial_graph, &graph_failed, faces = in_traversal_order] {
-          try {
-            partial_graph = make_graph_in_positions(faces);
-          } catch (...) {
-            graph_failed = true;  // bad_alloc: built after the permutation
-          }
-        });
-      } catch (...) {
-        // No thread (or no memory for the copy): built after the permutation.
-      }
-    };
-  }
-#endif
-  auto conn = connectivity::decode(payload, d->header_.vertex_count, climits, before_permutation);
-  if (graph_thread.joinable()) graph_thread.join();
+  auto conn = connectivity::decode(payload, d->header_.vertex_count, climits);
   if (!conn.ok()) {
     return std::move(conn).take_status().context(fmt::format("{}: offset {}", name, connectivity_offset));
   }
@@ -191,11 +153,7 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   d->info_.vertex_count = d->header_.vertex_count;
   d->info_.frame_rate = d->header_.frame_rate;
   d->info_.start_time = d->header_.start_time;
-  if (partial_graph && !graph_failed && conn->traversal_order.size() == d->header_.vertex_count) {
-    d->graph_ = finish_graph(std::move(*partial_graph), conn->traversal_order);
-  } else {
-    d->graph_ = coding_graph_for(d->header_, d->connectivity_, conn->traversal_order);
-  }
+  d->graph_ = coding_graph_for(d->header_, d->connectivity_, conn->traversal_order);
   d->source_ = std::move(source);
   return d;
 }

@@ -156,37 +156,6 @@ void check_round_trip(const std::string& what, const CodingGraph& g, bool lf,
   }
 }
 
-// Edge (a, b) shared by three triangles: v's parallelogram could use w1 or
-// w2, both coded before it. The graph takes the one of lower input index
-// (w1), although w2 comes first in coding order; decoders that build the
-// graph from the connectivity in coding order make that choice last
-// (finish_graph), and must make the same one.
-TEST(CodingGraph, ParallelogramTiesGoToTheLowestInputIndex) {
-  enum : uint32_t { a = 0, b = 1, w1 = 2, w2 = 3, v = 4 };
-  Connectivity c;
-  c.vertex_count = 5;
-  c.triangles = {{a, b, w1}, {b, a, w2}, {v, a, b}};
-  const std::vector<uint32_t> order = {a, b, w2, w1, v};
-  const CodingGraph g = make_graph_in_order(c, order);
-  EXPECT_EQ(g.parallelogram[4], (std::array<int32_t, 3>{0, 1, 3}));  // positions of a, b, w1
-  // The same in two steps, from the triangles numbered by position.
-  Connectivity by_position = c;
-  for (Triangle& t : by_position.triangles) {
-    for (uint32_t& x : t) x = static_cast<uint32_t>(std::find(order.begin(), order.end(), x) - order.begin());
-  }
-  const PartialCodingGraph partial = make_graph_in_positions(by_position);
-  ASSERT_EQ(partial.tie_positions, std::vector<uint32_t>{4});
-  const CodingGraph two_steps = finish_graph(partial, order);
-  EXPECT_EQ(two_steps.parallelogram, g.parallelogram);
-  EXPECT_EQ(two_steps.neighbours, g.neighbours);
-  EXPECT_EQ(two_steps.offsets, g.offsets);
-  EXPECT_EQ(two_steps.order, g.order);
-  EXPECT_EQ(two_steps.position, g.position);
-  // With w1 coded first, it is still w1 (now at position 2).
-  const std::vector<uint32_t> other = {a, b, w1, w2, v};
-  EXPECT_EQ(make_graph_in_order(c, other).parallelogram[4], (std::array<int32_t, 3>{0, 1, 2}));
-}
-
 TEST(SpatialCoder, RoundTripsExactlyOnBoundariesComponentsAndIsolatedVertices) {
   std::mt19937 rng(7);
   for (const Mesh& m : test_meshes()) {

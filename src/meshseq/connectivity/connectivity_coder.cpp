@@ -9,7 +9,7 @@ namespace meshseq::connectivity {
 namespace {
 
 StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                                   const DecodeLimits& limits, const BeforePermutation& before_permutation) {
+                                   const DecodeLimits& limits) {
   if (bytes.empty()) return Truncated("connectivity: empty");
   if (vertex_count > limits.max_vertices) {
     return LimitExceeded("connectivity: {} vertices exceed the decoder limit of {}", vertex_count,
@@ -23,7 +23,7 @@ StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vert
       return out;
     }
     case static_cast<uint8_t>(Method::kToumaGotsman):
-      return decode_touma_gotsman(bytes.subspan(1), vertex_count, limits, before_permutation);
+      return decode_touma_gotsman(bytes.subspan(1), vertex_count, limits);
     default:
       return Unsupported("connectivity: unknown method {}", bytes[0]);
   }
@@ -32,9 +32,8 @@ StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vert
 }  // namespace
 
 StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                         const DecodeLimits& limits, const BeforePermutation& before_permutation) {
-  return no_throw("connectivity",
-                  [&] { return decode_unguarded(bytes, vertex_count, limits, before_permutation); });
+                         const DecodeLimits& limits) {
+  return no_throw("connectivity", [&] { return decode_unguarded(bytes, vertex_count, limits); });
 }
 
 }  // namespace meshseq::connectivity

@@ -15,7 +15,6 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <span>
 #include <vector>
 
@@ -82,15 +81,7 @@ StatusOr<Encoded> encode(const Connectivity& connectivity, const EncodeOptions& 
 // byte offset), counts beyond `limits` kLimitExceeded, an unknown method or
 // flag kUnsupported; never an index out of range, and time linear in the
 // output. `vertex_count` is what the container's header says.
-//
-// `before_permutation`, when given, is called with the faces numbered in
-// traversal order (vertex k is the k-th visited) once they are decoded and
-// valid, before the vertex permutation that follows them is decoded (only
-// for coders that have one): work that needs only the mesh in that order
-// (the coding graph, codec/coding_graph.h) can start while the permutation
-// decodes. The connectivity passed is not valid after the call returns.
-using BeforePermutation = std::function<void(const Connectivity& in_traversal_order)>;
 StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                         const DecodeLimits& limits = {}, const BeforePermutation& before_permutation = {});
+                         const DecodeLimits& limits = {});
 
 }  // namespace meshseq::connectivity

@@ -40,8 +40,8 @@ struct TgStats {
 StatusOr<Encoded> encode_touma_gotsman(const Connectivity& c, bool keep_vertex_order,
                                        TgStats* stats = nullptr);
 
-// `payload` excludes the method byte; `before_permutation` as for decode().
+// `payload` excludes the method byte.
 StatusOr<Decoded> decode_touma_gotsman(std::span<const uint8_t> payload, uint32_t vertex_count,
-                                       const DecodeLimits& limits, const BeforePermutation& before_permutation = {});
+                                       const DecodeLimits& limits);
 
 }  // namespace meshseq::connectivity

@@ -295,7 +295,7 @@ Status TgDecoder::run() {
 }  // namespace
 
 StatusOr<Decoded> decode_touma_gotsman(std::span<const uint8_t> payload, uint32_t vertex_count,
-                                       const DecodeLimits& limits, const BeforePermutation& before_permutation) {
+                                       const DecodeLimits& limits) {
   ByteReader r(payload);
   Header h;
   MESHSEQ_RETURN_IF_ERROR(read_header(r, limits, &h));
@@ -308,7 +308,6 @@ StatusOr<Decoded> decode_touma_gotsman(std::span<const uint8_t> payload, uint32_
   out.connectivity.vertex_count = vertex_count;
   out.connectivity.triangles = decoder.take_faces();
   if (h.flags & tg::kHasPermutation) {
-    if (before_permutation) before_permutation(out.connectivity);
     out.permutation_bytes = r.remaining();
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint32_t> input_of_output,
                              decode_permutation(r.rest(), out.connectivity));
