@@ -156,6 +156,23 @@ void check_round_trip(const std::string& what, const CodingGraph& g, bool lf,
   }
 }
 
+// Edge (a, b) shared by three triangles: v's parallelogram could use w1 or
+// w2, both coded before it. The graph takes the one of lower input index
+// (w1) whatever the coding order (coding_graph.cpp: deterministic on both
+// sides).
+TEST(CodingGraph, ParallelogramTiesGoToTheLowestInputIndex) {
+  enum : uint32_t { a = 0, b = 1, w1 = 2, w2 = 3, v = 4 };
+  Connectivity c;
+  c.vertex_count = 5;
+  c.triangles = {{a, b, w1}, {b, a, w2}, {v, a, b}};
+  // Positions: a 0, b 1, w2 2, w1 3, v 4.
+  EXPECT_EQ(make_graph_in_order(c, std::vector<uint32_t>{a, b, w2, w1, v}).parallelogram[4],
+            (std::array<int32_t, 3>{0, 1, 3}));
+  // Positions: a 0, b 1, w1 2, w2 3, v 4.
+  EXPECT_EQ(make_graph_in_order(c, std::vector<uint32_t>{a, b, w1, w2, v}).parallelogram[4],
+            (std::array<int32_t, 3>{0, 1, 2}));
+}
+
 TEST(SpatialCoder, RoundTripsExactlyOnBoundariesComponentsAndIsolatedVertices) {
   std::mt19937 rng(7);
   for (const Mesh& m : test_meshes()) {
