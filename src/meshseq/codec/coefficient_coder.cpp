@@ -144,8 +144,8 @@ struct HfContexts {
 // Inlined into each caller, so that the decoder's clones (MESHSEQ_HOT_CLONES)
 // compile the whole traversal for their target.
 template <typename Coder>
-[[gnu::always_inline]] inline bool traverse_hf(Coder& coder, int32_t* q, size_t stride, const std::vector<HfFrame>& frames,
-                 std::span<const uint32_t> order) {
+[[gnu::always_inline]] inline bool traverse_hf(Coder& coder, int32_t* q, size_t stride,
+                                               const std::vector<HfFrame>& frames, std::span<const uint32_t> order) {
   auto ctx = std::make_unique<HfContexts>();
   // What the contexts take from the level's previous frame, per value, in
   // one pass over that frame: 2 min(|b|, 64) in bits 0-7, the sign context
@@ -203,8 +203,8 @@ struct LfContexts {
 };
 
 template <typename Coder>
-[[gnu::always_inline]] inline bool traverse_lf(Coder& coder, int32_t* q, size_t stride, std::span<const uint32_t> lf_frames,
-                 std::span<const uint32_t> order) {
+[[gnu::always_inline]] inline bool traverse_lf(Coder& coder, int32_t* q, size_t stride,
+                                               std::span<const uint32_t> lf_frames, std::span<const uint32_t> order) {
   auto ctx = std::make_unique<LfContexts>();
   for (uint32_t t : lf_frames) {
     int32_t* cur = q + size_t{t} * stride;

@@ -73,18 +73,14 @@ WorkerPool::~WorkerPool() {
   for (auto& t : threads_->list) t.join();
 }
 
-void WorkerPool::submit(std::function<void()> job) {
+void WorkerPool::enqueue(std::function<void()> job, bool first) {
   {
     std::lock_guard lock(mutex_);
-    jobs_.push_back(std::move(job));
-  }
-  wake_.notify_one();
-}
-
-void WorkerPool::submit_first(std::function<void()> job) {
-  {
-    std::lock_guard lock(mutex_);
-    jobs_.push_front(std::move(job));
+    if (first) {
+      jobs_.push_front(std::move(job));
+    } else {
+      jobs_.push_back(std::move(job));
+    }
   }
   wake_.notify_one();
 }
@@ -106,8 +102,7 @@ void WorkerPool::work() {
 struct WorkerPool::Threads {};
 std::unique_ptr<WorkerPool> WorkerPool::create(size_t) { return nullptr; }
 WorkerPool::~WorkerPool() = default;
-void WorkerPool::submit(std::function<void()> job) { job(); }
-void WorkerPool::submit_first(std::function<void()> job) { job(); }
+void WorkerPool::enqueue(std::function<void()> job, bool) { job(); }
 void WorkerPool::work() {}
 #endif
 

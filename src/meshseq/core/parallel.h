@@ -30,13 +30,15 @@ class WorkerPool {
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
 
-  void submit(std::function<void()> job);
+  void submit(std::function<void()> job) { enqueue(std::move(job), false); }
   // Ahead of every job not started (work that something already waits for).
-  void submit_first(std::function<void()> job);
+  void submit_first(std::function<void()> job) { enqueue(std::move(job), true); }
   size_t threads() const { return thread_count_; }
 
  private:
   WorkerPool() = default;
+  // At the back of the queue, or with `first` at its front.
+  void enqueue(std::function<void()> job, bool first);
   void work();
 
   std::mutex mutex_;

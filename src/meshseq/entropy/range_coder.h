@@ -20,8 +20,8 @@
 
 #include <array>
 #include <bit>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -305,10 +305,10 @@ class RangeDecoder {
 
  private:
   [[gnu::always_inline]] void normalize() {
-    // The bytes needed to bring the range back above 2^24 (0 to 3), read in
-    // one step without a branch on the (unpredictable) count while 4 bytes
-    // remain; byte by byte near the end.
-    // The range is never 0 (every interval is at least 2^8 wide).
+    // The bytes needed to bring the range back above 2^24 (0 to 3; the range
+    // is never 0, every interval being at least 2^8 wide), read in one step
+    // without a branch on the (unpredictable) count while 4 bytes remain;
+    // byte by byte near the end.
     const int n = __builtin_clz(range_) >> 3;
     if (pos_ + 4 <= data_.size()) [[likely]] {
       uint32_t w;
