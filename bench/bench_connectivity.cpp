@@ -108,15 +108,14 @@ int print_table() {
     // 2 bits per vertex per frame over the whole sequence.
     const double file_bytes = 2.0 * v * m.frames / 8.0;
     std::printf("| %s | %u | %zu | %zu / %.3f | %zu / %.3f | %zu | %zu | %.2f%% / %.2f%% | %.2f / %.2f |\n",
-                m.name.c_str(), m.c.vertex_count, m.c.triangles.size(), tg->symbol_bytes,
-                8.0 * tg->symbol_bytes / v, tg->permutation_bytes, 8.0 * tg->permutation_bytes / v,
-                tg->bytes.size(), interim->bytes.size(), 100.0 * tg->bytes.size() / file_bytes,
-                100.0 * interim->bytes.size() / file_bytes, 1e3 * enc_s, 1e3 * dec_s);
+                m.name.c_str(), m.c.vertex_count, m.c.triangles.size(), tg->symbol_bytes, 8.0 * tg->symbol_bytes / v,
+                tg->permutation_bytes, 8.0 * tg->permutation_bytes / v, tg->bytes.size(), interim->bytes.size(),
+                100.0 * tg->bytes.size() / file_bytes, 100.0 * interim->bytes.size() / file_bytes, 1e3 * enc_s,
+                1e3 * dec_s);
     char line[512];
-    std::snprintf(line, sizeof line,
-                  "| %s | %zu | %zu | %zu | %zu | %zu | %zu | %zu | %zu | %.3f |\n", m.name.c_str(),
-                  st.components, st.adds, st.splits, st.merges, st.dummy_vertices,
-                  st.copied_vertices, st.isolated_vertices, st.extra_faces,
+    std::snprintf(line, sizeof line, "| %s | %zu | %zu | %zu | %zu | %zu | %zu | %zu | %zu | %.3f |\n", m.name.c_str(),
+                  st.components, st.adds, st.splits, st.merges, st.dummy_vertices, st.copied_vertices,
+                  st.isolated_vertices, st.extra_faces,
                   static_cast<double>(st.walk_steps) / static_cast<double>(m.c.triangles.size()));
     details += line;
   }

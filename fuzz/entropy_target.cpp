@@ -147,9 +147,8 @@ void coefficient_decoders(Bytes& in) {
     if (lf && in.flag()) {
       for (size_t i = 0; i < stride; ++i) reference.push_back(static_cast<int8_t>(in.u8()) * 16);
     }
-    const std::vector<SpatialFrame> sf =
-        lf ? lf_spatial_frames(g, layout, stride, reference, nullptr, nullptr)
-           : hf_spatial_frames(g, layout, 1 + in.u8() % levels, stride, nullptr);
+    const std::vector<SpatialFrame> sf = lf ? lf_spatial_frames(g, layout, stride, reference, nullptr, nullptr)
+                                            : hf_spatial_frames(g, layout, 1 + in.u8() % levels, stride, nullptr);
     if (decode_spatial(in.rest(), sf, graph, lf)) {
       check_values(g.q, kMaxSpatialValue);
       for (const Predictors& p : g.predictors) {

@@ -1,8 +1,9 @@
+#include "fuzz_common.h"
+
 #include <unistd.h>
 
 #include <filesystem>
 
-#include "fuzz_common.h"
 #include "fuzz_targets.h"
 
 namespace meshseq::fuzz {

@@ -27,8 +27,8 @@ namespace meshseq::fuzz {
   std::fflush(stderr);
   std::abort();
 }
-#define FUZZ_CHECK(cond, ...)                                                      \
-  do {                                                                             \
+#define FUZZ_CHECK(cond, ...)                                                         \
+  do {                                                                                \
     if (!(cond)) ::meshseq::fuzz::fail(__FILE__, __LINE__, fmt::format(__VA_ARGS__)); \
   } while (0)
 
@@ -38,8 +38,7 @@ inline void check_failure(const Status& s) {
   FUZZ_CHECK(!s.ok(), "expected a failure");
   FUZZ_CHECK(s.code() != StatusCode::kInternal, "internal error: {}", s.message());
   FUZZ_CHECK(!s.message().empty(), "failure without a message ({})", status_code_name(s.code()));
-  FUZZ_CHECK(s.message().find('\n') == std::string::npos, "message of several lines: {}",
-             s.message());
+  FUZZ_CHECK(s.message().find('\n') == std::string::npos, "message of several lines: {}", s.message());
 }
 
 // Consumes the fuzzer's bytes front to back; past the end every value is 0.

@@ -10,9 +10,9 @@
 #include <fstream>
 #include <memory>
 
+#include "meshseq/codec/coefficient_coder.h"
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
-#include "meshseq/codec/coefficient_coder.h"
 #include "meshseq/connectivity/connectivity_coder.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/formats.h"
@@ -104,7 +104,8 @@ std::vector<std::pair<char, std::vector<uint8_t>>> chunks(std::span<const uint8_
   while (at + codec::kChunkOverhead <= file.size()) {
     uint32_t length = 0;
     std::memcpy(&length, &file[at + 1], 4);
-    out.push_back({static_cast<char>(file[at]), std::vector<uint8_t>(file.begin() + at + 5, file.begin() + at + 5 + length)});
+    out.push_back(
+        {static_cast<char>(file[at]), std::vector<uint8_t>(file.begin() + at + 5, file.begin() + at + 5 + length)});
     at += codec::kChunkOverhead + length;
     if (out.back().first == 'I') break;
   }
@@ -118,7 +119,8 @@ void entropy_seeds(const std::string& name, std::span<const uint8_t> file) {
   const codec::FileHeader& h = d->header();
   const Connectivity& c = *d->connectivity();
   if (h.vertex_count > 48 || c.triangles.size() > 63 || h.levels > 4) die(name + ": too big for entropy seeds");
-  const uint32_t gof = h.gof_size < h.frame_count ? h.gof_size : ((h.gof_size + (1u << h.levels) - 1) >> h.levels) << h.levels;
+  const uint32_t gof =
+      h.gof_size < h.frame_count ? h.gof_size : ((h.gof_size + (1u << h.levels) - 1) >> h.levels) << h.levels;
   if ((gof >> h.levels) > 4 || h.frame_count > 8 * gof) die(name + ": GOF layout not expressible");
   const codec::CodingGraph& graph = d->coding_graph();
   std::vector<uint8_t> labels;
@@ -171,25 +173,63 @@ void msq_seeds() {
     tweak(o);
     variants.push_back({name, std::move(s), o});
   };
-  add("default", wave(4, 3, 9), [](codec::EncoderOptions& o) { o.gof = 4; o.levels = 2; });
-  add("paper", wave(4, 3, 9), [](codec::EncoderOptions& o) { o.profile = codec::Profile::kPaper; o.gof = 4; o.levels = 2; });
-  add("clusters", wave(4, 3, 10), [](codec::EncoderOptions& o) { o.gof = 4; o.levels = 1; o.clusters = 3; });
+  add("default", wave(4, 3, 9), [](codec::EncoderOptions& o) {
+    o.gof = 4;
+    o.levels = 2;
+  });
+  add("paper", wave(4, 3, 9), [](codec::EncoderOptions& o) {
+    o.profile = codec::Profile::kPaper;
+    o.gof = 4;
+    o.levels = 2;
+  });
+  add("clusters", wave(4, 3, 10), [](codec::EncoderOptions& o) {
+    o.gof = 4;
+    o.levels = 1;
+    o.clusters = 3;
+  });
   add("paper-clusters-first", wave(4, 3, 9), [](codec::EncoderOptions& o) {
-    o.profile = codec::Profile::kPaper; o.gof = 2; o.levels = 1; o.clusters = 4;
+    o.profile = codec::Profile::kPaper;
+    o.gof = 2;
+    o.levels = 1;
+    o.clusters = 4;
     o.lookahead = codec::LookaheadReference::kFirstFrame;
   });
-  add("one-gof", wave(3, 3, 7), [](codec::EncoderOptions& o) { o.gof = 0; o.levels = 3; });
+  add("one-gof", wave(3, 3, 7), [](codec::EncoderOptions& o) {
+    o.gof = 0;
+    o.levels = 3;
+  });
   add("one-frame", wave(3, 2, 1), [](codec::EncoderOptions& o) { o.levels = 0; });
-  add("no-faces", wave(5, 2, 6, false), [](codec::EncoderOptions& o) { o.gof = 2; o.levels = 1; });
-  add("no-compensation", wave(4, 2, 8), [](codec::EncoderOptions& o) { o.gof = 8; o.levels = 3; o.compensation = false; });
+  add("no-faces", wave(5, 2, 6, false), [](codec::EncoderOptions& o) {
+    o.gof = 2;
+    o.levels = 1;
+  });
+  add("no-compensation", wave(4, 2, 8), [](codec::EncoderOptions& o) {
+    o.gof = 8;
+    o.levels = 3;
+    o.compensation = false;
+  });
   add("index-delta", wave(3, 3, 5), [](codec::EncoderOptions& o) {
-    o.gof = 4; o.levels = 2; o.connectivity.method = connectivity::Method::kIndexDelta;
+    o.gof = 4;
+    o.levels = 2;
+    o.connectivity.method = connectivity::Method::kIndexDelta;
   });
-  add("bpvf", wave(4, 3, 12), [](codec::EncoderOptions& o) { o.gof = 4; o.levels = 2; o.target_bpvf = 40.0; });
+  add("bpvf", wave(4, 3, 12), [](codec::EncoderOptions& o) {
+    o.gof = 4;
+    o.levels = 2;
+    o.target_bpvf = 40.0;
+  });
   add("kg-paper", wave(4, 3, 12), [](codec::EncoderOptions& o) {
-    o.profile = codec::Profile::kPaper; o.gof = 4; o.levels = 2; o.target_kg = 1.0;
+    o.profile = codec::Profile::kPaper;
+    o.gof = 4;
+    o.levels = 2;
+    o.target_kg = 1.0;
   });
-  add("two-tap", wave(4, 4, 9), [](codec::EncoderOptions& o) { o.gof = 8; o.levels = 3; o.cubic = false; o.quality = 6; });
+  add("two-tap", wave(4, 4, 9), [](codec::EncoderOptions& o) {
+    o.gof = 8;
+    o.levels = 3;
+    o.cubic = false;
+    o.quality = 6;
+  });
   for (const Variant& v : variants) {
     const std::vector<uint8_t> bytes = encode(v.s, v.o);
     put("msq_decoder", v.name, bytes);
@@ -252,7 +292,8 @@ void connectivity_seeds() {
   Connectivity torus{24, {}};
   for (uint32_t j = 0; j < 4; ++j) {
     for (uint32_t i = 0; i < 6; ++i) {
-      const uint32_t a = j * 6 + i, b = j * 6 + (i + 1) % 6, c = ((j + 1) % 4) * 6 + i, d = ((j + 1) % 4) * 6 + (i + 1) % 6;
+      const uint32_t a = j * 6 + i, b = j * 6 + (i + 1) % 6, c = ((j + 1) % 4) * 6 + i,
+                     d = ((j + 1) % 4) * 6 + (i + 1) % 6;
       torus.triangles.push_back({a, b, d});
       torus.triangles.push_back({a, d, c});
     }
@@ -267,10 +308,12 @@ void connectivity_seeds() {
         o.method = method;
         o.keep_vertex_order = keep;
         const auto e = must(connectivity::encode(m.c, o), "connectivity");
-        std::vector<uint8_t> in = {static_cast<uint8_t>(m.c.vertex_count & 0xFF), static_cast<uint8_t>(m.c.vertex_count >> 8)};
+        std::vector<uint8_t> in = {static_cast<uint8_t>(m.c.vertex_count & 0xFF),
+                                   static_cast<uint8_t>(m.c.vertex_count >> 8)};
         in.insert(in.end(), e.bytes.begin(), e.bytes.end());
-        put("connectivity", fmt::format("{}-{}{}", m.name, method == connectivity::Method::kIndexDelta ? "delta" : "tg",
-                                        keep ? "" : "-reordered"),
+        put("connectivity",
+            fmt::format("{}-{}{}", m.name, method == connectivity::Method::kIndexDelta ? "delta" : "tg",
+                        keep ? "" : "-reordered"),
             in);
       }
     }
@@ -290,8 +333,8 @@ std::string base64(std::span<const uint8_t> b) {
   static const char* kDigits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   for (size_t i = 0; i < b.size(); i += 3) {
-    const uint32_t v = uint32_t{b[i]} << 16 | (i + 1 < b.size() ? uint32_t{b[i + 1]} << 8 : 0) |
-                       (i + 2 < b.size() ? b[i + 2] : 0);
+    const uint32_t v =
+        uint32_t{b[i]} << 16 | (i + 1 < b.size() ? uint32_t{b[i + 1]} << 8 : 0) | (i + 2 < b.size() ? b[i + 2] : 0);
     out += kDigits[v >> 18];
     out += kDigits[(v >> 12) & 63];
     out += i + 1 < b.size() ? kDigits[(v >> 6) & 63] : '=';
@@ -304,18 +347,19 @@ std::string base64(std::span<const uint8_t> b) {
 // weights over two keys, the buffer as a data URI.
 std::string sparse_cubic_gltf() {
   std::vector<float> floats = {0, 0, 0, 1, 0, 0, 0, 1, 0};  // positions (36 bytes)
-  std::vector<uint8_t> buffer(reinterpret_cast<uint8_t*>(floats.data()), reinterpret_cast<uint8_t*>(floats.data()) + 36);
+  std::vector<uint8_t> buffer(reinterpret_cast<uint8_t*>(floats.data()),
+                              reinterpret_cast<uint8_t*>(floats.data()) + 36);
   auto append = [&](const void* p, size_t n) {
     buffer.insert(buffer.end(), static_cast<const uint8_t*>(p), static_cast<const uint8_t*>(p) + n);
   };
   const uint32_t sparse_index = 1;
-  append(&sparse_index, 4);                          // offset 36
+  append(&sparse_index, 4);  // offset 36
   const float sparse_value[3] = {0, 0, 1};
-  append(sparse_value, 12);                          // offset 40
+  append(sparse_value, 12);  // offset 40
   const float times[2] = {0, 1};
-  append(times, 8);                                  // offset 52
-  const float weights[6] = {0, 0, 0, 0, 1, 0};       // in, value, out per key
-  append(weights, 24);                               // offset 60, 84 bytes in all
+  append(times, 8);                             // offset 52
+  const float weights[6] = {0, 0, 0, 0, 1, 0};  // in, value, out per key
+  append(weights, 24);                          // offset 60, 84 bytes in all
   return fmt::format(
       R"({{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{}"}}],)"
       R"("bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":4}},)"

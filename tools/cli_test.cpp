@@ -80,7 +80,8 @@ TEST(CodecCli, EncodeDecodeInfoAndEval) {
 TEST(CodecCli, VerboseProgressIntoAPipeIsOneLinePerUpdate) {
   TempDir dir;
   const std::string in = write_sample(dir);
-  auto e = run_meshseq({"encode", "-i", in, "-o", dir.file("v.msq"), "--quality", "6", "--gof", "8", "--levels", "3", "-v"});
+  auto e =
+      run_meshseq({"encode", "-i", in, "-o", dir.file("v.msq"), "--quality", "6", "--gof", "8", "--levels", "3", "-v"});
   ASSERT_EQ(e.exit_code, 0) << e.err;
   EXPECT_EQ(e.err.find('\r'), std::string::npos) << e.err;
   // 40 frames in GOFs of 8: five updates.
@@ -97,8 +98,8 @@ TEST(CodecCli, SubbandReportsInEncodeAndInfo) {
     for (std::vector<std::string> mode : {std::vector<std::string>{"--bpvf", "3"}, {"--kg", "0.5"}}) {
       SCOPED_TRACE(std::string(profile) + " " + mode[0]);
       const std::string msq = dir.file("m.msq"), report = dir.file("m.json");
-      std::vector<std::string> args{"encode", "-i", in, "-o", msq, "-y", "--profile", profile, "--keep-model", "-r",
-                                    report};
+      std::vector<std::string> args{"encode", "-i",           in,   "-o",  msq, "-y", "--profile",
+                                    profile,  "--keep-model", "-r", report};
       args.insert(args.end(), mode.begin(), mode.end());
       auto e = run_meshseq(args);
       ASSERT_EQ(e.exit_code, 0) << e.err;

@@ -23,12 +23,11 @@ int run_convert(const ConvertArgs& a) {
   StatusOr<std::unique_ptr<FrameSource>> source = io::open_source(a.input, a.in.for_input(a.input));
   if (!source.ok()) return report(source.status());
   FrameSource& src = **source;
-  StatusOr<std::unique_ptr<FrameSink>> sink =
-      io::open_sink(a.output, src.info(), src.connectivity(), sink_options);
+  StatusOr<std::unique_ptr<FrameSink>> sink = io::open_sink(a.output, src.info(), src.connectivity(), sink_options);
   if (!sink.ok()) return report(sink.status());
   if (Status s = copy_frames(src, **sink); !s.ok()) return report(s);
-  std::printf("meshseq: wrote %s: %u frames of %u vertices\n", a.output.c_str(),
-              src.info().frame_count, src.info().vertex_count);
+  std::printf("meshseq: wrote %s: %u frames of %u vertices\n", a.output.c_str(), src.info().frame_count,
+              src.info().vertex_count);
   return kExitOk;
 }
 
@@ -36,8 +35,8 @@ int run_convert(const ConvertArgs& a) {
 
 void add_convert(CLI::App& app, Action& action) {
   auto args = std::make_shared<ConvertArgs>();
-  auto* cmd = app.add_subcommand(
-      "convert", "convert between PC2, MDD, OBJ sequences and glTF, keeping every float bit");
+  auto* cmd =
+      app.add_subcommand("convert", "convert between PC2, MDD, OBJ sequences and glTF, keeping every float bit");
   cmd->add_option("-i,--input", args->input, "input file, folder or pattern")->required();
   cmd->add_option("-o,--output", args->output,
                   "output: .pc2, .mdd, .obj (one frame), .gltf, .glb, a folder (new ones end "

@@ -28,8 +28,8 @@ int run_decode(const DecodeArgs& a) {
   if (Status s = copy_frames(d, **sink); !s.ok()) return report(s);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double vf = static_cast<double>(d.info().vertex_count) * d.info().frame_count;
-  std::printf("%s: %u frames x %u vertices, %.2f s (%.1f M vertex-frames/s)\n", a.output.c_str(),
-              d.info().frame_count, d.info().vertex_count, seconds, vf / seconds / 1e6);
+  std::printf("%s: %u frames x %u vertices, %.2f s (%.1f M vertex-frames/s)\n", a.output.c_str(), d.info().frame_count,
+              d.info().vertex_count, seconds, vf / seconds / 1e6);
   return kExitOk;
 }
 

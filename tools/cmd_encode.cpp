@@ -3,7 +3,6 @@
 
 #include <cstdio>
 #include <map>
-
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
@@ -64,7 +63,8 @@ int run_encode(const EncodeArgs& a) {
 void add_encode(CLI::App& app, Action& action) {
   auto a = std::make_shared<EncodeArgs>();
   auto* cmd = app.add_subcommand("encode", "Compress an animation into a .msq file");
-  cmd->add_option("-i,--input", a->input, "Input animation (.pc2, .mdd, .glb, .gltf, OBJ folder or pattern)")->required();
+  cmd->add_option("-i,--input", a->input, "Input animation (.pc2, .mdd, .glb, .gltf, OBJ folder or pattern)")
+      ->required();
   cmd->add_option("--mesh", a->mesh, "OBJ giving the connectivity of a point cache");
   cmd->add_option("-o,--output", a->output, "Output .msq file")->required();
   auto* bpvf = cmd->add_option("--bpvf", a->options.target_bpvf,
@@ -79,7 +79,8 @@ void add_encode(CLI::App& app, Action& action) {
   cmd->add_option("--levels", a->options.levels, "Temporal lifting levels")->capture_default_str();
   cmd->add_option("--clusters", a->options.clusters,
                   "Displacement clusters per frame (1..64; default 4 with --profile paper, else 1)");
-  cmd->add_flag("--no-compensation", a->no_compensation, "Code without geometry compensation (the paper's reference [8])");
+  cmd->add_flag("--no-compensation", a->no_compensation,
+                "Code without geometry compensation (the paper's reference [8])");
   const std::map<std::string, codec::Profile> profiles{{"default", codec::Profile::kDefault},
                                                        {"paper", codec::Profile::kPaper}};
   cmd->add_option("--profile", a->options.profile, "default (the best coder) or paper (exactly the paper's coder)")

@@ -17,11 +17,9 @@ struct EvalArgs {
 int run_eval(const EvalArgs& a) {
   if (auto code = usage_if_no_format(a.reference)) return *code;
   if (auto code = usage_if_no_format(a.test)) return *code;
-  StatusOr<std::unique_ptr<FrameSource>> ref =
-      io::open_source(a.reference, a.in.for_input(a.reference, true));
+  StatusOr<std::unique_ptr<FrameSource>> ref = io::open_source(a.reference, a.in.for_input(a.reference, true));
   if (!ref.ok()) return report(ref.status());
-  StatusOr<std::unique_ptr<FrameSource>> test =
-      io::open_source(a.test, a.in.for_input(a.test, true));
+  StatusOr<std::unique_ptr<FrameSource>> test = io::open_source(a.test, a.in.for_input(a.test, true));
   if (!test.ok()) return report(test.status());
   StatusOr<ErrorMetrics> m = compare_sequences(**ref, **test);
   if (!m.ok()) return report(m.status().context(fmt::format("{} vs {}", a.reference, a.test)));
@@ -42,8 +40,7 @@ int run_eval(const EvalArgs& a) {
   fmt::print("KG error       {:.6g} %\n", m->kg_error_percent);
   fmt::print("RMSE           {:.6g}\n", m->rmse);
   fmt::print("max abs error  {:.6g}\n", m->max_abs_error);
-  fmt::print("PSNR           {:.6g} dB (bounding-box diagonal {:.6g})\n", m->psnr_db,
-             m->bbox_diagonal);
+  fmt::print("PSNR           {:.6g} dB (bounding-box diagonal {:.6g})\n", m->psnr_db, m->bbox_diagonal);
   return kExitOk;
 }
 

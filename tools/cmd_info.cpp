@@ -66,8 +66,7 @@ int run_info(const InfoArgs& a) {
     j["frames"] = info.frame_count;
     j["vertices"] = info.vertex_count;
     j["faces"] = c ? nlohmann::json(c->triangles.size()) : nlohmann::json(nullptr);
-    j["frame_rate"] =
-        info.frame_rate > 0 ? nlohmann::json(info.frame_rate) : nlohmann::json(nullptr);
+    j["frame_rate"] = info.frame_rate > 0 ? nlohmann::json(info.frame_rate) : nlohmann::json(nullptr);
     j["start_time"] = info.start_time;
     j["bbox_min"] = {lo[0], lo[1], lo[2]};
     j["bbox_max"] = {hi[0], hi[1], hi[2]};
@@ -76,10 +75,9 @@ int run_info(const InfoArgs& a) {
     std::printf("%s\n", j.dump().c_str());
     return kExitOk;
   }
-  std::string faces = c ? fmt::format("{}", c->triangles.size())
-                        : std::string("unknown (a point cache: give its faces with --mesh)");
-  std::string rate =
-      info.frame_rate > 0 ? fmt::format("{:g} fps", info.frame_rate) : std::string("not stored");
+  std::string faces =
+      c ? fmt::format("{}", c->triangles.size()) : std::string("unknown (a point cache: give its faces with --mesh)");
+  std::string rate = info.frame_rate > 0 ? fmt::format("{:g} fps", info.frame_rate) : std::string("not stored");
   fmt::print("file        {}\n", a.input);
   fmt::print("format      {}\n", io::format_name(opened->format));
   fmt::print("frames      {}\n", info.frame_count);
@@ -97,8 +95,7 @@ int run_info(const InfoArgs& a) {
 
 void add_info(CLI::App& app, Action& action) {
   auto args = std::make_shared<InfoArgs>();
-  auto* cmd =
-      app.add_subcommand("info", "frames, vertices, faces, bounding box and sizes of a file");
+  auto* cmd = app.add_subcommand("info", "frames, vertices, faces, bounding box and sizes of a file");
   cmd->add_option("-i,--input", args->input, "file, folder or pattern")->required();
   cmd->add_flag("--json", args->json, "print one JSON object");
   args->in.add_to(cmd);

@@ -48,13 +48,10 @@ constexpr const char* kRequiredViewerFiles[] = {
 std::vector<std::string> viewer_candidates(const std::string& explicit_dir) {
   if (!explicit_dir.empty()) return {explicit_dir};
   std::vector<std::string> dirs;
-  if (const char* env = std::getenv("MESHSEQ_VIEWER_DIR"); env != nullptr && *env != '\0')
-    return {env};
+  if (const char* env = std::getenv("MESHSEQ_VIEWER_DIR"); env != nullptr && *env != '\0') return {env};
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec)
-    dirs.push_back(
-        (exe.parent_path() / ".." / "share" / "meshseq" / "viewer").lexically_normal().string());
+  if (!ec) dirs.push_back((exe.parent_path() / ".." / "share" / "meshseq" / "viewer").lexically_normal().string());
   if (std::string(MESHSEQ_SOURCE_WEB_DIR).size() > 0) dirs.push_back(MESHSEQ_SOURCE_WEB_DIR);
   return dirs;
 }
@@ -96,8 +93,7 @@ void add_folder(ServedFiles& files, const fs::path& root, const std::string& sub
     add_file(files, "/" + e.path().lexically_relative(root).generic_string(), e.path());
   };
   if (recursive) {
-    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
-      take(*it);
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) take(*it);
   } else {
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) take(*it);
   }
@@ -117,8 +113,8 @@ ServedFiles viewer_files(const fs::path& root) {
 // Formats the viewer reads as an original (web/reference.js).
 bool viewer_reads_reference(const std::string& path) {
   StatusOr<io::Format> f = io::format_from_path(path);
-  return f.ok() && (*f == io::Format::kPc2 || *f == io::Format::kMdd || *f == io::Format::kGlb ||
-                    *f == io::Format::kGltf);
+  return f.ok() &&
+         (*f == io::Format::kPc2 || *f == io::Format::kMdd || *f == io::Format::kGlb || *f == io::Format::kGltf);
 }
 
 const StaticServer* g_server = nullptr;
@@ -129,8 +125,7 @@ extern "C" void on_stop_signal(int) {
 
 int run_view(const ViewArgs& a) {
   StatusOr<io::Format> format = io::format_from_path(a.input);
-  if (!format.ok() || *format != io::Format::kMsq)
-    return usage_error(a.input + ": view takes a .msq file");
+  if (!format.ok() || *format != io::Format::kMsq) return usage_error(a.input + ": view takes a .msq file");
   if (!a.reference.empty() && !viewer_reads_reference(a.reference)) {
     return usage_error(a.reference +
                        ": the viewer reads .pc2, .mdd, .glb and .gltf originals (OBJ sequences: "
@@ -146,9 +141,8 @@ int run_view(const ViewArgs& a) {
     const SequenceInfo& r = (*ref)->info();
     const SequenceInfo& d = (*decoder)->info();
     if (r.frame_count != d.frame_count || r.vertex_count != d.vertex_count) {
-      return report(InvalidArgument("{} has {} frames of {} vertices but {} has {} of {}",
-                                    a.reference, r.frame_count, r.vertex_count, a.input,
-                                    d.frame_count, d.vertex_count));
+      return report(InvalidArgument("{} has {} frames of {} vertices but {} has {} of {}", a.reference, r.frame_count,
+                                    r.vertex_count, a.input, d.frame_count, d.vertex_count));
     }
   }
   StatusOr<fs::path> viewer = find_viewer(a.viewer);
@@ -172,10 +166,8 @@ int run_view(const ViewArgs& a) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  std::printf("meshseq: viewer at http://127.0.0.1:%u/index.html%s\n", (*server)->port(),
-              query.c_str());
-  std::printf("meshseq: serving %s from %s; Ctrl-C stops\n", msq_name.c_str(),
-              viewer->string().c_str());
+  std::printf("meshseq: viewer at http://127.0.0.1:%u/index.html%s\n", (*server)->port(), query.c_str());
+  std::printf("meshseq: serving %s from %s; Ctrl-C stops\n", msq_name.c_str(), viewer->string().c_str());
   std::fflush(stdout);
   (*server)->run();
   g_server = nullptr;
@@ -186,11 +178,9 @@ int run_view(const ViewArgs& a) {
 
 void add_view(CLI::App& app, Action& action) {
   auto args = std::make_shared<ViewArgs>();
-  auto* cmd = app.add_subcommand(
-      "view", "show a .msq in the web viewer (serves it on 127.0.0.1, prints the URL)");
+  auto* cmd = app.add_subcommand("view", "show a .msq in the web viewer (serves it on 127.0.0.1, prints the URL)");
   cmd->add_option("-i,--input", args->input, "compressed file (.msq)")->required();
-  cmd->add_option("--ref", args->reference,
-                  "the original (.pc2, .mdd, .glb, .gltf): error heat map, side by side");
+  cmd->add_option("--ref", args->reference, "the original (.pc2, .mdd, .glb, .gltf): error heat map, side by side");
   cmd->add_option("--port", args->port, "port on 127.0.0.1 (default: a free one)");
   cmd->add_option("--viewer", args->viewer, "folder of the built viewer (default: see docs)");
   cmd->callback([&action, args] { action = [args] { return run_view(*args); }; });

@@ -22,9 +22,7 @@ inline std::optional<int> usage_if_no_format(const std::string& path) {
 }
 
 // JSON has no infinity: an infinite metric (identical sequences) is null.
-inline nlohmann::json json_number(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
+inline nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 // The input options every I/O command takes.
 struct InputOptions {

@@ -1,8 +1,8 @@
 #include "report.h"
 
-#include <cstdio>
-
 #include <fmt/format.h>
+
+#include <cstdio>
 
 #include "meshseq/core/file.h"
 
@@ -12,9 +12,9 @@ const char* profile_name(codec::Profile p) { return p == codec::Profile::kPaper 
 
 void print_encode_summary(const std::string& output, const codec::EncodeResult& r) {
   const double raw = 12.0 * r.header.vertex_count * r.header.frame_count;
-  std::printf("%s: %llu bytes, %.3f bpvf, %.1fx smaller than float32, %.2f s, KG error %.4f %%\n",
-              output.c_str(), static_cast<unsigned long long>(r.bytes), r.bpvf(),
-              raw / static_cast<double>(r.bytes), r.seconds, r.error.kg_error_percent);
+  std::printf("%s: %llu bytes, %.3f bpvf, %.1fx smaller than float32, %.2f s, KG error %.4f %%\n", output.c_str(),
+              static_cast<unsigned long long>(r.bytes), r.bpvf(), raw / static_cast<double>(r.bytes), r.seconds,
+              r.error.kg_error_percent);
 }
 
 nlohmann::json bits_json(const codec::PartBits& b) {
@@ -98,12 +98,11 @@ void print_msq_report(const std::string& path, const codec::FileReport& r) {
   std::printf("%s: meshseq file, format version %u\n", path.c_str(), r.version);
   std::printf("  frames %u, vertices %u, faces %u", h.frame_count, h.vertex_count, h.face_count);
   if (h.frame_rate > 0) std::printf(", %.3g fps", h.frame_rate);
-  std::printf("\n  %llu bytes, %.3f bpvf (raw float32: %llu bytes)\n",
-              static_cast<unsigned long long>(r.bytes), 8.0 * static_cast<double>(r.bytes) / vf,
+  std::printf("\n  %llu bytes, %.3f bpvf (raw float32: %llu bytes)\n", static_cast<unsigned long long>(r.bytes),
+              8.0 * static_cast<double>(r.bytes) / vf,
               static_cast<unsigned long long>(12ull * h.vertex_count * h.frame_count));
   std::printf("  profile %s, GOF %u, %u levels, %s\n", profile_name(h.profile), h.gof_size, h.levels,
-              h.compensation ? fmt::format("compensation with {} clusters", h.clusters).c_str()
-                             : "no compensation");
+              h.compensation ? fmt::format("compensation with {} clusters", h.clusters).c_str() : "no compensation");
   auto line = [&](const char* name, uint64_t bits) {
     std::printf("  %-14s %12llu bits %8.4f bpvf %6.2f %%\n", name, static_cast<unsigned long long>(bits),
                 static_cast<double>(bits) / vf, 100.0 * static_cast<double>(bits) / static_cast<double>(8 * r.bytes));
@@ -135,8 +134,8 @@ SubbandTable subband_table(const codec::EncodeResult& r) {
   t.actual_bits = r.actual_bits;
   t.model = r.subbands;
   t.rate_fits = r.header.profile != codec::Profile::kPaper;
-  t.model_source = t.model.empty() ? "none: one uniform step for every subband (--quality), no model"
-                                   : "the encoder's allocation";
+  t.model_source =
+      t.model.empty() ? "none: one uniform step for every subband (--quality), no model" : "the encoder's allocation";
   return t;
 }
 

@@ -2,9 +2,8 @@
 // info and demo).
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
@@ -23,11 +22,11 @@ nlohmann::json msq_report_json(const codec::FileReport& r);
 // stream (x y z coded together), actual and predicted bits.
 struct SubbandTable {
   uint32_t levels = 0;
-  std::vector<codec::GofSteps> steps;                 // per GOF
-  std::vector<std::vector<uint64_t>> actual_bits;     // per GOF and level (0 = LF)
-  std::vector<codec::SubbandReport> model;            // (3 + 3L) per GOF, or empty
-  bool rate_fits = false;                             // the model has residual fits (default profile)
-  std::string model_source;                           // where the model comes from, or why there is none
+  std::vector<codec::GofSteps> steps;              // per GOF
+  std::vector<std::vector<uint64_t>> actual_bits;  // per GOF and level (0 = LF)
+  std::vector<codec::SubbandReport> model;         // (3 + 3L) per GOF, or empty
+  bool rate_fits = false;                          // the model has residual fits (default profile)
+  std::string model_source;                        // where the model comes from, or why there is none
 };
 SubbandTable subband_table(const codec::EncodeResult& r);
 // From the file's chunks; the model from the 'M' chunk if there is one.

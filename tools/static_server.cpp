@@ -43,11 +43,9 @@ bool send_all(int fd, std::string_view s) { return send_all(fd, s.data(), s.size
 
 void send_error(int fd, int code, std::string_view reason) {
   const std::string body = fmt::format("{} {}\n", code, reason);
-  send_all(fd,
-           fmt::format(
-               "HTTP/1.1 {} {}\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: {}\r\n"
-               "Cache-Control: no-store\r\nConnection: close\r\n\r\n{}",
-               code, reason, body.size(), body));
+  send_all(fd, fmt::format("HTTP/1.1 {} {}\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: {}\r\n"
+                           "Cache-Control: no-store\r\nConnection: close\r\n\r\n{}",
+                           code, reason, body.size(), body));
 }
 
 // The value of header `name` (lowercase) in a request head, or "".
@@ -56,8 +54,7 @@ std::string header_value(const std::string& head, std::string_view name) {
   while (pos != std::string::npos && pos + 2 < head.size()) {
     const size_t start = pos + 2;
     const size_t end = head.find("\r\n", start);
-    const std::string_view line(head.data() + start,
-                                (end == std::string::npos ? head.size() : end) - start);
+    const std::string_view line(head.data() + start, (end == std::string::npos ? head.size() : end) - start);
     const size_t colon = line.find(':');
     if (colon != std::string_view::npos && lower(line.substr(0, colon)) == name) {
       std::string_view v = line.substr(colon + 1);
@@ -123,8 +120,7 @@ StatusOr<std::unique_ptr<StaticServer>> StaticServer::start(ServedFiles files, u
   std::unique_ptr<StaticServer> s(new StaticServer());
   s->files_ = std::move(files);
   int pipe_fds[2];
-  if (::pipe2(pipe_fds, O_CLOEXEC | O_NONBLOCK) != 0)
-    return IoError("pipe: {}", std::strerror(errno));
+  if (::pipe2(pipe_fds, O_CLOEXEC | O_NONBLOCK) != 0) return IoError("pipe: {}", std::strerror(errno));
   s->wake_read_ = pipe_fds[0];
   s->wake_write_ = pipe_fds[1];
   s->listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);

@@ -32,8 +32,7 @@ struct Response {
 };
 
 // One HTTP request to 127.0.0.1:port; `host` is the Host header ("" for the right one).
-Response http(uint16_t port, const std::string& method, const std::string& target,
-              std::string host = "") {
+Response http(uint16_t port, const std::string& method, const std::string& target, std::string host = "") {
   Response r;
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};
@@ -45,13 +44,11 @@ Response http(uint16_t port, const std::string& method, const std::string& targe
     return r;
   }
   if (host.empty()) host = "127.0.0.1:" + std::to_string(port);
-  const std::string req =
-      method + " " + target + " HTTP/1.1\r\nHost: " + host + "\r\nConnection: close\r\n\r\n";
+  const std::string req = method + " " + target + " HTTP/1.1\r\nHost: " + host + "\r\nConnection: close\r\n\r\n";
   EXPECT_EQ(::send(fd, req.data(), req.size(), MSG_NOSIGNAL), static_cast<ssize_t>(req.size()));
   std::string all;
   char buf[65536];
-  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
-    all.append(buf, static_cast<size_t>(n));
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) all.append(buf, static_cast<size_t>(n));
   ::close(fd);
   const size_t split = all.find("\r\n\r\n");
   if (split == std::string::npos) return r;
@@ -94,9 +91,8 @@ TEST(StaticServer, ServesOnlyItsTable) {
   EXPECT_EQ(r.body, "");
   EXPECT_NE(r.head.find("Content-Length: 3"), std::string::npos);
   // Nothing outside the table, however the path is spelled.
-  for (const char* bad :
-       {"/secret.txt", "/../secret.txt", "/sub/../index.html", "/%2e%2e/secret.txt",
-        "/sub%2f..%2fsecret.txt", "/index.html%00", "/%zz", "//index.html", "index.html"}) {
+  for (const char* bad : {"/secret.txt", "/../secret.txt", "/sub/../index.html", "/%2e%2e/secret.txt",
+                          "/sub%2f..%2fsecret.txt", "/index.html%00", "/%zz", "//index.html", "index.html"}) {
     EXPECT_EQ(http(port, "GET", bad).status, 404) << bad;
   }
   EXPECT_EQ(http(port, "POST", "/index.html").status, 405);
@@ -119,9 +115,9 @@ TEST(StaticServer, Helpers) {
 
 // A fake built viewer: the files `meshseq view` checks for.
 void make_fake_viewer(const std::filesystem::path& root) {
-  for (const char* f : {"index.html", "viewer.js", "msq.js", "msq_worker.js", "dist/msq_wasm.js",
-                        "dist/msq_wasm.wasm", "node_modules/three/build/three.module.js",
-                        "node_modules/three/examples/jsm/controls/OrbitControls.js"}) {
+  for (const char* f :
+       {"index.html", "viewer.js", "msq.js", "msq_worker.js", "dist/msq_wasm.js", "dist/msq_wasm.wasm",
+        "node_modules/three/build/three.module.js", "node_modules/three/examples/jsm/controls/OrbitControls.js"}) {
     std::filesystem::create_directories((root / f).parent_path());
     testing::write_bytes((root / f).string(), {'/', '/', ' ', static_cast<uint8_t>(f[0])});
   }
@@ -180,24 +176,20 @@ TEST(ViewCommand, ServesTheViewerAndTheFiles) {
   const Sample s = write_sample(dir);
   make_fake_viewer(dir.path() / "viewer");
   std::string line;
-  const pid_t pid =
-      start_view({"-i", s.msq, "--ref", s.glb, "--viewer", dir.file("viewer")}, &line);
+  const pid_t pid = start_view({"-i", s.msq, "--ref", s.glb, "--viewer", dir.file("viewer")}, &line);
   // meshseq: viewer at
   // http://127.0.0.1:PORT/index.html?msq=files/msq/my%20sample.msq&ref=files/ref/orig.glb
   const std::string prefix = "meshseq: viewer at http://127.0.0.1:";
   ASSERT_EQ(line.rfind(prefix, 0), 0u) << line;
   const uint16_t port = static_cast<uint16_t>(std::stoi(line.substr(prefix.size())));
   const std::string path = line.substr(line.find('/', prefix.size()));
-  EXPECT_NE(path.find("?msq=files/msq/my%20sample.msq&ref=files/ref/orig.glb"), std::string::npos)
-      << path;
+  EXPECT_NE(path.find("?msq=files/msq/my%20sample.msq&ref=files/ref/orig.glb"), std::string::npos) << path;
 
   EXPECT_EQ(http(port, "GET", path).body, bytes_of(dir.file("viewer/index.html")));
-  EXPECT_EQ(http(port, "GET", "/dist/msq_wasm.wasm").body,
-            bytes_of(dir.file("viewer/dist/msq_wasm.wasm")));
+  EXPECT_EQ(http(port, "GET", "/dist/msq_wasm.wasm").body, bytes_of(dir.file("viewer/dist/msq_wasm.wasm")));
   Response r = http(port, "GET", "/dist/msq_wasm.wasm");
   EXPECT_NE(r.head.find("application/wasm"), std::string::npos);
-  EXPECT_EQ(http(port, "GET", "/node_modules/three/examples/jsm/controls/OrbitControls.js").status,
-            200);
+  EXPECT_EQ(http(port, "GET", "/node_modules/three/examples/jsm/controls/OrbitControls.js").status, 200);
   r = http(port, "GET", "/files/msq/my%20sample.msq");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body, bytes_of(s.msq));
@@ -235,8 +227,8 @@ TEST(ViewCommand, ClearErrors) {
   auto taken = StaticServer::start({}, 0);
   ASSERT_TRUE(taken.ok());
   make_fake_viewer(dir.path() / "viewer");
-  r = testing::run_meshseq({"view", "-i", s.msq, "--viewer", dir.file("viewer"), "--port",
-                            std::to_string((*taken)->port())});
+  r = testing::run_meshseq(
+      {"view", "-i", s.msq, "--viewer", dir.file("viewer"), "--port", std::to_string((*taken)->port())});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("cannot listen"), std::string::npos) << r.err;
 }

@@ -1,11 +1,11 @@
 #include "draco_coder.h"
 
-#include <chrono>
-#include <cstring>
-
 #include <draco/compression/decode.h>
 #include <draco/compression/encode.h>
 #include <draco/mesh/mesh.h>
+
+#include <chrono>
+#include <cstring>
 
 namespace meshseq::rd {
 namespace {
@@ -115,8 +115,8 @@ StatusOr<Correspondence> draco_correspondence(const Sequence& s, const DracoOpti
     // is checked to be consistent, complete and to carry bit-identical
     // positions before the ids are trusted.
     if (m1->num_points() != m2->num_points() || m1->num_faces() != m2->num_faces()) {
-      return Internal("{}: the id pass decoded {} points / {} faces, the counted pass {} / {}", where,
-                      m2->num_points(), m2->num_faces(), m1->num_points(), m1->num_faces());
+      return Internal("{}: the id pass decoded {} points / {} faces, the counted pass {} / {}", where, m2->num_points(),
+                      m2->num_faces(), m1->num_points(), m1->num_faces());
     }
     const uint32_t points = m1->num_points();
     constexpr uint32_t kUnset = 0xFFFFFFFFu;
@@ -152,7 +152,8 @@ StatusOr<Sequence> draco_decode(std::span<const uint8_t> file, const Corresponde
   uint32_t frames = 0, n = 0;
   if (!r.read_le(&frames) || !r.read_le(&n)) return Truncated("{}: truncated header", name);
   if (frames == 0 || n == 0 || frames > r.remaining()) return Corrupt("{}: bad header", name);
-  if (ids.frames.size() != frames) return InvalidArgument("{}: the correspondence has {} frames", name, ids.frames.size());
+  if (ids.frames.size() != frames)
+    return InvalidArgument("{}: the correspondence has {} frames", name, ids.frames.size());
   Sequence out;
   out.info.frame_count = frames;
   out.info.vertex_count = n;

@@ -22,15 +22,13 @@
 namespace meshseq::rd {
 
 struct DracoOptions {
-  int qp = 11;     // position quantization bits
-  int level = 7;   // compression level 0..10 (speed = 10 - level)
+  int qp = 11;    // position quantization bits
+  int level = 7;  // compression level 0..10 (speed = 10 - level)
 };
 
-StatusOr<EncodeReport> draco_encode(const Sequence& sequence, const DracoOptions& options,
-                                    std::vector<uint8_t>* file);
+StatusOr<EncodeReport> draco_encode(const Sequence& sequence, const DracoOptions& options, std::vector<uint8_t>* file);
 // The second, uncounted pass.
 StatusOr<Correspondence> draco_correspondence(const Sequence& sequence, const DracoOptions& options);
-StatusOr<Sequence> draco_decode(std::span<const uint8_t> file, const Correspondence& ids,
-                                const std::string& name);
+StatusOr<Sequence> draco_decode(std::span<const uint8_t> file, const Correspondence& ids, const std::string& name);
 
 }  // namespace meshseq::rd

@@ -1,10 +1,9 @@
 #include "pca_coder.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-
-#include <Eigen/Dense>
 
 #include "meshseq/entropy/integer_coder.h"
 #include "meshseq/entropy/range_coder.h"
@@ -42,8 +41,8 @@ std::vector<uint8_t> encode_ints(std::span<const int32_t> v, int stride, bool di
   return enc.finish();
 }
 
-Status decode_ints(std::span<const uint8_t> bytes, int stride, bool differential,
-                   std::span<int32_t> out, const std::string& where) {
+Status decode_ints(std::span<const uint8_t> bytes, int stride, bool differential, std::span<int32_t> out,
+                   const std::string& where) {
   entropy::RangeDecoder dec(bytes);
   std::vector<entropy::SIntModel> models(stride);
   for (size_t i = 0; i < out.size(); ++i) {

@@ -34,8 +34,7 @@ struct PcaOptions {
   std::string connectivity = "auto";
 };
 
-StatusOr<EncodeReport> pca_encode(const Sequence& sequence, const PcaOptions& options,
-                                  std::vector<uint8_t>* file);
+StatusOr<EncodeReport> pca_encode(const Sequence& sequence, const PcaOptions& options, std::vector<uint8_t>* file);
 StatusOr<Sequence> pca_decode(std::span<const uint8_t> file, const std::string& name);
 
 }  // namespace meshseq::rd

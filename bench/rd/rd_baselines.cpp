@@ -1,12 +1,10 @@
 // rd_baselines: the baseline coders of the rate-distortion benchmark
 // (scripts/rd_benchmark.sh, bench/rd/README.md).
 //
-//   rd_baselines tg    encode -i IN [--mesh M] -o OUT --bits Q [--connectivity auto|tg|index-delta] [--keep-order] [-r R.json]
-//   rd_baselines tg    decode -i OUT -o DEC.pc2
-//   rd_baselines pca   encode -i IN [--mesh M] -o OUT --components K --bits Q [-r R.json]
-//   rd_baselines pca   decode -i OUT -o DEC.pc2
-//   rd_baselines draco encode -i IN [--mesh M] -o OUT --qp Q [--level 7] [-r R.json]
-//   rd_baselines draco ids    -i IN [--mesh M] -o OUT.ids --qp Q [--level 7]
+//   rd_baselines tg    encode -i IN [--mesh M] -o OUT --bits Q [--connectivity auto|tg|index-delta] [--keep-order] [-r
+//   R.json] rd_baselines tg    decode -i OUT -o DEC.pc2 rd_baselines pca   encode -i IN [--mesh M] -o OUT --components
+//   K --bits Q [-r R.json] rd_baselines pca   decode -i OUT -o DEC.pc2 rd_baselines draco encode -i IN [--mesh M] -o
+//   OUT --qp Q [--level 7] [-r R.json] rd_baselines draco ids    -i IN [--mesh M] -o OUT.ids --qp Q [--level 7]
 //   rd_baselines draco decode -i OUT --ids OUT.ids -o DEC.pc2
 //   rd_baselines raw   -i IN [--mesh M] -o OUT.f32      (the float32 frames, for xz and zstd)
 //   rd_baselines sample -o OUT [--around A --along B --frames F]   (a small generated animation)
@@ -15,11 +13,10 @@
 // vertices also write OUT.ids (tg: when renumbered), the uncounted
 // correspondence to the input order, which their decoder reads from beside
 // the input (or --ids).
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <functional>
 #include <memory>
-
-#include <CLI/CLI.hpp>
 
 #include "draco_coder.h"
 #include "meshseq/core/file.h"

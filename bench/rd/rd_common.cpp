@@ -1,8 +1,8 @@
 #include "rd_common.h"
 
-#include <deque>
-
 #include <fmt/format.h>
+
+#include <deque>
 #include <nlohmann/json.hpp>
 
 #include "meshseq/core/file.h"
@@ -40,8 +40,7 @@ const char* connectivity_method_name(connectivity::Method m) {
 }
 
 StatusOr<connectivity::Encoded> encode_connectivity(const Connectivity& c, const std::string& method,
-                                                    bool keep_vertex_order,
-                                                    connectivity::Method* used) {
+                                                    bool keep_vertex_order, connectivity::Method* used) {
   MESHSEQ_ASSIGN_OR_RETURN(connectivity::Method m, parse_connectivity_method(method));
   connectivity::EncodeOptions options;
   options.method = m;
@@ -166,8 +165,8 @@ Status write_report(const std::string& path, const EncodeReport& r) {
   j["connectivity_method"] = r.connectivity_method;
   j["encode_seconds"] = r.seconds;
   const std::string text = j.dump(2) + "\n";
-  return write_file_atomic(
-      path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()), true);
+  return write_file_atomic(path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()),
+                           true);
 }
 
 }  // namespace meshseq::rd

@@ -34,8 +34,7 @@ const char* connectivity_method_name(connectivity::Method m);
 // Encodes with `method`; for "auto" falls back to the interim coder when the
 // library answers Unsupported for Touma-Gotsman.
 StatusOr<connectivity::Encoded> encode_connectivity(const Connectivity& c, const std::string& method,
-                                                    bool keep_vertex_order,
-                                                    connectivity::Method* used);
+                                                    bool keep_vertex_order, connectivity::Method* used);
 
 // The order a per-frame geometry coder visits vertices in: the decoder's
 // traversal order when the connectivity coder has one, otherwise a

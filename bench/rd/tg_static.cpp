@@ -37,9 +37,7 @@ std::vector<Predictor> make_predictors(const Connectivity& conn, const std::vect
   std::vector<uint32_t> fill(start.begin(), start.end() - 1), incident(start[n]);
   std::unordered_multimap<uint64_t, uint32_t> opposite;
   opposite.reserve(conn.triangles.size() * 3);
-  auto key = [](uint32_t x, uint32_t y) {
-    return x < y ? (uint64_t{x} << 32 | y) : (uint64_t{y} << 32 | x);
-  };
+  auto key = [](uint32_t x, uint32_t y) { return x < y ? (uint64_t{x} << 32 | y) : (uint64_t{y} << 32 | x); };
   for (uint32_t f = 0; f < conn.triangles.size(); ++f) {
     const Triangle& t = conn.triangles[f];
     for (int i = 0; i < 3; ++i) {
@@ -81,12 +79,17 @@ std::vector<Predictor> make_predictors(const Connectivity& conn, const std::vect
 
 int64_t predict(const Predictor& p, const std::vector<int64_t>& q, int axis, int64_t centre) {
   switch (p.kind) {
-    case kFirst: return centre;
+    case kFirst:
+      return centre;
     case kPrevious:
-    case kNeighbour: return q[3 * p.a + axis];
-    case kEdge: return (q[3 * p.a + axis] + q[3 * p.b + axis]) / 2;
-    case kParallelogram: return q[3 * p.a + axis] + q[3 * p.b + axis] - q[3 * p.c + axis];
-    default: return centre;
+    case kNeighbour:
+      return q[3 * p.a + axis];
+    case kEdge:
+      return (q[3 * p.a + axis] + q[3 * p.b + axis]) / 2;
+    case kParallelogram:
+      return q[3 * p.a + axis] + q[3 * p.b + axis] - q[3 * p.c + axis];
+    default:
+      return centre;
   }
 }
 
@@ -142,8 +145,8 @@ std::vector<uint8_t> encode_positions(std::span<const float> xyz, const Connecti
   return enc.finish();
 }
 
-Status decode_positions(ByteReader& r, const Connectivity& conn, const std::vector<uint32_t>& order,
-                        int bits, std::span<float> xyz, const std::string& where) {
+Status decode_positions(ByteReader& r, const Connectivity& conn, const std::vector<uint32_t>& order, int bits,
+                        std::span<float> xyz, const std::string& where) {
   Grid g;
   g.bits = bits;
   for (int c = 0; c < 3; ++c) {
@@ -221,8 +224,7 @@ StatusOr<EncodeReport> tg_encode(const Sequence& s, const TgOptions& o, std::vec
   return report;
 }
 
-StatusOr<Sequence> tg_decode(std::span<const uint8_t> file, const Correspondence* order,
-                             const std::string& name) {
+StatusOr<Sequence> tg_decode(std::span<const uint8_t> file, const Correspondence* order, const std::string& name) {
   ByteReader r(file);
   MESHSEQ_RETURN_IF_ERROR(read_magic(r, kMagic, name));
   uint32_t frames = 0, n = 0;
@@ -247,8 +249,7 @@ StatusOr<Sequence> tg_decode(std::span<const uint8_t> file, const Correspondence
     std::span<const uint8_t> conn_bytes;
     MESHSEQ_RETURN_IF_ERROR(read_block(r, &conn_bytes, where));
     MESHSEQ_ASSIGN_OR_RETURN(connectivity::Decoded decoded, connectivity::decode(conn_bytes, n));
-    MESHSEQ_RETURN_IF_ERROR(
-        decode_positions(r, decoded.connectivity, coding_order(decoded), bits, decoded_xyz, where));
+    MESHSEQ_RETURN_IF_ERROR(decode_positions(r, decoded.connectivity, coding_order(decoded), bits, decoded_xyz, where));
     std::span<float> dst = out.frame(f);
     if (renumbered) {
       const std::vector<uint32_t>& ids = order->frames[f];

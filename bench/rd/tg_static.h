@@ -23,19 +23,18 @@
 namespace meshseq::rd {
 
 struct TgOptions {
-  int bits = 12;                     // quantization bits per coordinate (1..24)
-  std::string connectivity = "auto"; // tg, index-delta, auto
+  int bits = 12;                      // quantization bits per coordinate (1..24)
+  std::string connectivity = "auto";  // tg, index-delta, auto
   bool keep_vertex_order = false;
 };
 
 // Encodes; `order` receives the correspondence when the decoder's vertex
 // order differs from the input's (empty otherwise).
-StatusOr<EncodeReport> tg_encode(const Sequence& sequence, const TgOptions& options,
-                                 std::vector<uint8_t>* file, Correspondence* order);
+StatusOr<EncodeReport> tg_encode(const Sequence& sequence, const TgOptions& options, std::vector<uint8_t>* file,
+                                 Correspondence* order);
 
 // Decodes to the input vertex order (`order` required when the file says the
 // vertices were renumbered).
-StatusOr<Sequence> tg_decode(std::span<const uint8_t> file, const Correspondence* order,
-                             const std::string& name);
+StatusOr<Sequence> tg_decode(std::span<const uint8_t> file, const Correspondence* order, const std::string& name);
 
 }  // namespace meshseq::rd

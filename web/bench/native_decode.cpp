@@ -26,8 +26,7 @@ int main(int argc, char** argv) {
   uint32_t frames = 0, vertices = 0;
   for (int i = 0; i <= runs; ++i) {
     const auto start = std::chrono::steady_clock::now();
-    auto d =
-        meshseq::codec::Decoder::open(std::make_unique<meshseq::MemoryByteSource>(*bytes, argv[1]));
+    auto d = meshseq::codec::Decoder::open(std::make_unique<meshseq::MemoryByteSource>(*bytes, argv[1]));
     if (!d.ok()) {
       std::fprintf(stderr, "msq_decode_bench: %s\n", d.status().message().c_str());
       return 1;
@@ -39,12 +38,11 @@ int main(int argc, char** argv) {
         return 1;
       }
     }
-    const double s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     frames = (*d)->header().frame_count;
     vertices = (*d)->header().vertex_count;
     if (i > 0) best = std::min(best, s);  // run 0 warms up
-    if (i == 0) cold = s;  // what a fresh process pays: first touches of memory included
+    if (i == 0) cold = s;                 // what a fresh process pays: first touches of memory included
   }
   std::printf(
       "{\"engine\":\"native\",\"file\":\"%s\",\"runs\":%d,\"seconds\":%.6f,\"frames_per_second\":%."

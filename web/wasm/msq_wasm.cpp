@@ -83,9 +83,7 @@ uint32_t msq_gof_size(const Handle* h) { return h->decoder->header().gof_size; }
 uint32_t msq_gof_count(const Handle* h) { return h->decoder->gof_count(); }
 uint32_t msq_levels(const Handle* h) { return h->decoder->header().levels; }
 uint32_t msq_clusters(const Handle* h) { return h->decoder->header().clusters; }
-uint32_t msq_profile(const Handle* h) {
-  return static_cast<uint32_t>(h->decoder->header().profile);
-}
+uint32_t msq_profile(const Handle* h) { return static_cast<uint32_t>(h->decoder->header().profile); }
 uint32_t msq_compensation(const Handle* h) { return h->decoder->header().compensation ? 1 : 0; }
 float msq_bbox_diagonal(const Handle* h) { return h->decoder->header().bbox_diagonal; }
 

@@ -22,8 +22,8 @@ struct PartBits {
   uint64_t permutation = 0;   // restoring the input vertex order
   uint64_t compensation = 0;  // cluster labels and displacement vectors
   uint64_t lf = 0;
-  std::vector<uint64_t> hf;   // per level, finest (1) first
-  uint64_t model = 0;         // the optional 'M' chunk (encode --keep-model), framing included
+  std::vector<uint64_t> hf;  // per level, finest (1) first
+  uint64_t model = 0;        // the optional 'M' chunk (encode --keep-model), framing included
   uint64_t total() const {
     uint64_t t = header + connectivity + permutation + compensation + lf + model;
     for (uint64_t b : hf) t += b;

@@ -22,8 +22,8 @@ std::vector<float> decode_all(std::span<const uint8_t> bytes, Decoder** out = nu
   if (!d.ok()) return {};
   std::vector<float> all((*d)->info().floats_per_frame() * (*d)->info().frame_count);
   for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-    Status s = (*d)->read_frame(k, std::span<float>(all).subspan(k * (*d)->info().floats_per_frame(),
-                                                                (*d)->info().floats_per_frame()));
+    Status s = (*d)->read_frame(
+        k, std::span<float>(all).subspan(k * (*d)->info().floats_per_frame(), (*d)->info().floats_per_frame()));
     EXPECT_TRUE(s.ok()) << s.message();
   }
   (void)out;
@@ -229,7 +229,8 @@ std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g
   std::memcpy(&length, &bytes[chunk + 1], 4);
   // Streams run to the end of the payload: HF 1..L last.
   size_t end = chunk + 5 + length;
-  for (size_t j = info.hf_bytes.size(); j > stream; --j) end -= info.hf_bytes[j - 1] + varint_size(info.hf_bytes[j - 1]);
+  for (size_t j = info.hf_bytes.size(); j > stream; --j)
+    end -= info.hf_bytes[j - 1] + varint_size(info.hf_bytes[j - 1]);
   const size_t size = stream == 0 ? info.lf_bytes : info.hf_bytes[stream - 1];
   EXPECT_GT(size, 4u);
   for (size_t at = end - size; at < end; ++at) {

@@ -154,7 +154,8 @@ void add_neighbourhoods(const Connectivity& c, const std::vector<uint32_t>& off,
         }
       }
       if (best != UINT32_MAX) {
-        g.parallelogram[jv] = {static_cast<int32_t>(ja), static_cast<int32_t>(jb), static_cast<int32_t>(g.position[best])};
+        g.parallelogram[jv] = {static_cast<int32_t>(ja), static_cast<int32_t>(jb),
+                               static_cast<int32_t>(g.position[best])};
       }
     }
   }

@@ -32,8 +32,8 @@ struct MagnitudeTokens {
   static constexpr int kEscape = N - 1;
   // The first magnitude whose token would reach the escape.
   static constexpr int kEscapeOctave = kDirectBits + (kEscape - static_cast<int>(kDirect)) / 2;
-  static constexpr uint32_t kEscapeBase =
-      (2u + static_cast<uint32_t>((kEscape - static_cast<int>(kDirect)) & 1)) << (kEscapeOctave - 1);
+  static constexpr uint32_t kEscapeBase = (2u + static_cast<uint32_t>((kEscape - static_cast<int>(kDirect)) & 1))
+                                          << (kEscapeOctave - 1);
   static_assert(N >= 4 && kDirectBits >= 1 && kEscapeOctave - 1 <= 16);
 
   // Token of m and, for tokens with raw bits, their count and value.
@@ -171,8 +171,8 @@ template <typename Coder>
         const uint32_t c = b[axis];
         const int bucket = hf_bucket(a2[axis] + (c & 0xFF) + d);
         uint32_t m = 0;
-        if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][c >> 8],
-                                           v[axis], &m)) {
+        if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][c >> 8], v[axis],
+                                           &m)) {
           return false;
         }
         d = m > 64 ? 64 : m;
@@ -217,8 +217,8 @@ template <typename Coder>
         // Differences of values within +-kMaxQuantized fit in int32.
         int32_t diff = v[axis] - previous[axis];
         uint32_t m = 0;
-        if (!coder.template code<LfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][bucket],
-                                           diff, &m)) {
+        if (!coder.template code<LfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][bucket], diff,
+                                           &m)) {
           return false;
         }
         const int64_t value = int64_t{previous[axis]} + diff;
@@ -234,8 +234,7 @@ template <typename Coder>
 
 }  // namespace
 
-std::vector<uint8_t> encode_hf_level(std::span<const int32_t> q, size_t stride,
-                                     const std::vector<HfFrame>& frames,
+std::vector<uint8_t> encode_hf_level(std::span<const int32_t> q, size_t stride, const std::vector<HfFrame>& frames,
                                      std::span<const uint32_t> order) {
   Encoding e;
   // The traversal only reads the values on the encoder side.
@@ -251,8 +250,7 @@ bool decode_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_
   return d.dec.finished_exactly();
 }
 
-std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride,
-                                      std::span<const uint32_t> lf_frames,
+std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride, std::span<const uint32_t> lf_frames,
                                       std::span<const uint32_t> order) {
   Encoding e;
   traverse_lf(e, const_cast<int32_t*>(q.data()), stride, lf_frames, order);

@@ -48,15 +48,13 @@ inline constexpr int32_t kMaxQuantized = 1 << 28;
 
 // q: quantized coefficients of the GOF buffer, frame-major, stride 3V.
 // order: coding order of the vertices (a permutation of 0..V-1).
-std::vector<uint8_t> encode_hf_level(std::span<const int32_t> q, size_t stride,
-                                     const std::vector<HfFrame>& frames,
+std::vector<uint8_t> encode_hf_level(std::span<const int32_t> q, size_t stride, const std::vector<HfFrame>& frames,
                                      std::span<const uint32_t> order);
 // Returns false on corrupt or truncated data.
 bool decode_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
                      const std::vector<HfFrame>& frames, std::span<const uint32_t> order);
 
-std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride,
-                                      std::span<const uint32_t> lf_frames,
+std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride, std::span<const uint32_t> lf_frames,
                                       std::span<const uint32_t> order);
 bool decode_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
                       std::span<const uint32_t> lf_frames, std::span<const uint32_t> order);

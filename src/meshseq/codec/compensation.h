@@ -57,7 +57,6 @@ struct Displacements {
 // frames[t] -= V_t(label) (sign = -1, the encoder) or += (sign = +1, the
 // decoder), for t = 1..count-1; frame buffer of `stride` = 3V floats per frame.
 void apply_displacements(std::span<float> frames, size_t stride, std::span<const uint8_t> labels,
-                         const Displacements& d, int sign, uint32_t first = 1,
-                         uint32_t count = UINT32_MAX);
+                         const Displacements& d, int sign, uint32_t first = 1, uint32_t count = UINT32_MAX);
 
 }  // namespace meshseq::codec

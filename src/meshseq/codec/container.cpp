@@ -19,7 +19,7 @@ std::vector<uint8_t> serialize_header(const FileHeader& h) {
   w.write_le(h.clusters);
   w.write_le(static_cast<uint8_t>(h.profile));
   w.write_le(static_cast<uint8_t>((h.compensation ? 1 : 0) | (h.lookahead_reference << 1) | (h.cubic ? 4 : 0) |
-                                   (h.traversal_order ? 8 : 0)));
+                                  (h.traversal_order ? 8 : 0)));
   w.write_le(h.bbox_diagonal);
   return std::move(w.bytes());
 }
@@ -29,9 +29,8 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
   FileHeader h;
   uint8_t profile = 0, flags = 0;
   if (!r.read_le(&h.frame_count) || !r.read_le(&h.vertex_count) || !r.read_le(&h.face_count) ||
-      !r.read_le(&h.frame_rate) || !r.read_le(&h.start_time) || !r.read_le(&h.gof_size) ||
-      !r.read_le(&h.levels) || !r.read_le(&h.clusters) || !r.read_le(&profile) ||
-      !r.read_le(&flags) || !r.read_le(&h.bbox_diagonal)) {
+      !r.read_le(&h.frame_rate) || !r.read_le(&h.start_time) || !r.read_le(&h.gof_size) || !r.read_le(&h.levels) ||
+      !r.read_le(&h.clusters) || !r.read_le(&profile) || !r.read_le(&flags) || !r.read_le(&h.bbox_diagonal)) {
     return Corrupt("header chunk too short ({} bytes)", payload.size());
   }
   if (!r.at_end()) return Corrupt("header chunk has {} unexpected bytes", r.remaining());
@@ -80,8 +79,8 @@ void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payl
   out.write_le(crc32(std::span<const uint8_t>(out.bytes()).subspan(start)));
 }
 
-Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected,
-                  std::vector<uint8_t>* payload, uint64_t* next_offset) {
+Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected, std::vector<uint8_t>* payload,
+                  uint64_t* next_offset) {
   uint8_t head[5];
   if (offset > src.size() || src.size() - offset < kChunkOverhead) {
     return Truncated("{}: truncated: chunk '{}' expected at offset {}, file has {} bytes", src.name(),
@@ -96,8 +95,8 @@ Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected,
   std::memcpy(&length, head + 1, 4);
   if constexpr (std::endian::native == std::endian::big) length = byteswap_value(length);
   if (length > src.size() - offset - kChunkOverhead) {
-    return Truncated("{}: offset {}: chunk '{}' of {} bytes runs past the end of the file ({} bytes)",
-                     src.name(), offset, static_cast<char>(expected), length, src.size());
+    return Truncated("{}: offset {}: chunk '{}' of {} bytes runs past the end of the file ({} bytes)", src.name(),
+                     offset, static_cast<char>(expected), length, src.size());
   }
   payload->resize(length);
   MESHSEQ_RETURN_IF_ERROR(src.read_at(offset + 5, *payload));
@@ -108,8 +107,8 @@ Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected,
   if constexpr (std::endian::native == std::endian::big) stored = byteswap_value(stored);
   const uint32_t actual = crc32(*payload, crc32(std::span<const uint8_t>(head, 5)));
   if (stored != actual) {
-    return Corrupt("{}: offset {}: chunk '{}' fails its CRC check (stored {:08x}, computed {:08x})",
-                   src.name(), offset, static_cast<char>(expected), stored, actual);
+    return Corrupt("{}: offset {}: chunk '{}' fails its CRC check (stored {:08x}, computed {:08x})", src.name(), offset,
+                   static_cast<char>(expected), stored, actual);
   }
   *next_offset = offset + kChunkOverhead + length;
   return {};
@@ -126,8 +125,7 @@ std::vector<uint8_t> serialize_index(std::span<const uint64_t> gof_offsets) {
   return std::move(w.bytes());
 }
 
-StatusOr<std::vector<uint64_t>> parse_index(std::span<const uint8_t> payload, uint32_t gof_count,
-                                            uint64_t file_size) {
+StatusOr<std::vector<uint64_t>> parse_index(std::span<const uint8_t> payload, uint32_t gof_count, uint64_t file_size) {
   ByteReader r(payload);
   uint64_t count = 0;
   if (!r.read_varint(&count)) return Corrupt("index: count truncated");

@@ -84,12 +84,11 @@ struct ChunkRef {
 
 // Reads and checks (CRC, length, type) the chunk at `offset`; the payload
 // goes to `payload`. Messages name the source and the offset.
-Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected,
-                  std::vector<uint8_t>* payload, uint64_t* next_offset);
+Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected, std::vector<uint8_t>* payload,
+                  uint64_t* next_offset);
 
 // The index: offsets of the GOF chunks, in order.
 std::vector<uint8_t> serialize_index(std::span<const uint64_t> gof_offsets);
-StatusOr<std::vector<uint64_t>> parse_index(std::span<const uint8_t> payload, uint32_t gof_count,
-                                            uint64_t file_size);
+StatusOr<std::vector<uint64_t>> parse_index(std::span<const uint8_t> payload, uint32_t gof_count, uint64_t file_size);
 
 }  // namespace meshseq::codec

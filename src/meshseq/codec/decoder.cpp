@@ -17,21 +17,21 @@ struct Decoder::Pending {
   Status status;
   std::vector<uint8_t> bytes;
   std::unique_ptr<GofDecoding> decoding;
-  std::vector<uint8_t> labels;       // in force for g (after its chunk)
-  std::vector<float> first_frame;    // frame 0 of g (empty for GOF 0)
+  std::vector<uint8_t> labels;     // in force for g (after its chunk)
+  std::vector<float> first_frame;  // frame 0 of g (empty for GOF 0)
   bool first_frame_known = false;
-  uint32_t remaining = 0;            // stream jobs not finished
+  uint32_t remaining = 0;  // stream jobs not finished
   bool lf_done = false, lf_failed = false;
-  bool broken = false;               // the previous GOF's LF failed: no frame 0
+  bool broken = false;  // the previous GOF's LF failed: no frame 0
   bool out_of_memory = false;
   bool cancelled = false;
   // The reconstruction runs on the pool once the streams are decoded and
   // frame 0 is known (counted in `remaining` while queued); where it did not
   // run or failed, decode_gof() reconstructs on its own thread.
   bool reconstructing = false, reconstructed = false;
-  bool taken = false;                // decode_gof() has it: nothing more starts
-  HugeVector<float> frames;          // (frames + 1) x 3V, once reconstructed
-  std::weak_ptr<Pending> next;       // g + 1, whose LF waits for this one's
+  bool taken = false;           // decode_gof() has it: nothing more starts
+  HugeVector<float> frames;     // (frames + 1) x 3V, once reconstructed
+  std::weak_ptr<Pending> next;  // g + 1, whose LF waits for this one's
 };
 
 namespace {
@@ -55,14 +55,12 @@ Decoder::~Decoder() {
   pool_.reset();
 }
 
-StatusOr<std::unique_ptr<Decoder>> Decoder::open_file(const std::string& path,
-                                                      const DecoderLimits& limits) {
+StatusOr<std::unique_ptr<Decoder>> Decoder::open_file(const std::string& path, const DecoderLimits& limits) {
   MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
   return open(std::make_unique<InputFile>(std::move(file)), limits);
 }
 
-StatusOr<std::unique_ptr<Decoder>> Decoder::open(std::unique_ptr<ByteSource> source,
-                                                 const DecoderLimits& limits) {
+StatusOr<std::unique_ptr<Decoder>> Decoder::open(std::unique_ptr<ByteSource> source, const DecoderLimits& limits) {
   if (!source) return InvalidArgument("Decoder::open: no byte source");
   const std::string name = source->name();
   return no_throw(name, [&] { return open_unguarded(std::move(source), limits); });
@@ -84,8 +82,8 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   }
   d->version_ = static_cast<uint16_t>(pre[8] | pre[9] << 8);
   if (d->version_ != kFormatVersion) {
-    return Unsupported("{}: format version {} (offset 8), this decoder reads version {}", name,
-                       d->version_, kFormatVersion);
+    return Unsupported("{}: format version {} (offset 8), this decoder reads version {}", name, d->version_,
+                       kFormatVersion);
   }
   std::vector<uint8_t> payload;
   uint64_t next = 0;
@@ -106,8 +104,8 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   d->connectivity_bytes_ = payload.size();
   d->permutation_bytes_ = conn->permutation_bytes;
   if (d->connectivity_.triangles.size() != d->header_.face_count) {
-    return Corrupt("{}: offset {}: connectivity has {} faces, the header says {}", name,
-                   connectivity_offset, d->connectivity_.triangles.size(), d->header_.face_count);
+    return Corrupt("{}: offset {}: connectivity has {} faces, the header says {}", name, connectivity_offset,
+                   d->connectivity_.triangles.size(), d->header_.face_count);
   }
   const uint64_t first_gof = next;
 
@@ -116,8 +114,8 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   const uint64_t trailer_offset = src.size() - kTrailerBytes;
   MESHSEQ_RETURN_IF_ERROR(src.read_at(trailer_offset, trailer));
   if (!std::equal(kTrailerMagic.begin(), kTrailerMagic.end(), trailer + 8)) {
-    return Truncated("{}: no index trailer at offset {} (the file is truncated or was not finished)",
-                     name, trailer_offset);
+    return Truncated("{}: no index trailer at offset {} (the file is truncated or was not finished)", name,
+                     trailer_offset);
   }
   uint64_t index_offset = 0;
   std::memcpy(&index_offset, trailer, 8);
@@ -129,8 +127,8 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   // The optional 'M' chunk (encode --keep-model) is skipped: only its
   // framing is checked here, its payload is for `info` (report()).
   uint8_t model_head[5];
-  if (next != trailer_offset && trailer_offset - next >= kChunkOverhead &&
-      src.read_at(next, model_head).ok() && model_head[0] == static_cast<uint8_t>(ChunkType::kModel)) {
+  if (next != trailer_offset && trailer_offset - next >= kChunkOverhead && src.read_at(next, model_head).ok() &&
+      model_head[0] == static_cast<uint8_t>(ChunkType::kModel)) {
     uint32_t length = 0;
     std::memcpy(&length, model_head + 1, 4);
     if constexpr (std::endian::native == std::endian::big) length = byteswap_value(length);
@@ -144,8 +142,8 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   if (!offsets.ok()) return std::move(offsets).take_status().context(fmt::format("{}: offset {}", name, index_offset));
   d->gof_offsets_ = std::move(*offsets);
   if (d->gof_offsets_.empty() || d->gof_offsets_.front() != first_gof) {
-    return Corrupt("{}: offset {}: the index does not start at the first GOF chunk ({})", name,
-                   index_offset, first_gof);
+    return Corrupt("{}: offset {}: the index does not start at the first GOF chunk ({})", name, index_offset,
+                   first_gof);
   }
   d->index_offset_ = index_offset;
 
@@ -164,8 +162,8 @@ StatusOr<std::vector<uint8_t>> Decoder::read_gof_chunk(uint32_t g, std::vector<u
   MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, gof_offsets_[g], ChunkType::kGof, &payload, &next));
   const uint64_t expected_end = g + 1 < gof_offsets_.size() ? gof_offsets_[g + 1] : index_offset_;
   if (next != expected_end) {
-    return Corrupt("{}: offset {}: GOF {} chunk ends at {}, the index says {}", source_->name(),
-                   gof_offsets_[g], g, next, expected_end);
+    return Corrupt("{}: offset {}: GOF {} chunk ends at {}, the index says {}", source_->name(), gof_offsets_[g], g,
+                   next, expected_end);
   }
   return payload;
 }
@@ -206,7 +204,8 @@ Status Decoder::prepare_first_frame(uint32_t g) {
   for (uint32_t h = from; h < g; ++h) {
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_gof_chunk(h));
     const bool known = h > 0 && first_frame_for_ == int64_t{h};
-    auto p = decode_gof_payload(bytes, header_, h, {}, graph_, known ? std::span<const float>(first_frame_) : std::span<const float>(),
+    auto p = decode_gof_payload(bytes, header_, h, {}, graph_,
+                                known ? std::span<const float>(first_frame_) : std::span<const float>(),
                                 DecodeDepth::kLowFrequency);
     if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {}", source_->name(), h));
     const int32_t* q = p->q.data() + size_t{p->frames} * stride;
@@ -371,7 +370,8 @@ std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<c
   auto d = start_gof_decoding(p->bytes, header_, g, labels_before, graph_, DecodeDepth::kAll, std::move(spare_q_));
   spare_q_.clear();
   if (!d.ok()) {
-    p->status = std::move(d).take_status().context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+    p->status =
+        std::move(d).take_status().context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
     return p;
   }
   p->decoding = std::move(*d);
@@ -469,7 +469,8 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
     cancel_pipeline();
     return p->status;
   }
-  if (p->out_of_memory) return Status(StatusCode::kOutOfMemory, fmt::format("{}: GOF {}: out of memory", source_->name(), g));
+  if (p->out_of_memory)
+    return Status(StatusCode::kOutOfMemory, fmt::format("{}: GOF {}: out of memory", source_->name(), g));
   if (Status s = p->decoding->status(); !s.ok()) {
     cancel_pipeline();
     return s.context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
@@ -518,16 +519,18 @@ StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
       MESHSEQ_RETURN_IF_ERROR(prepare_labels(g - 1));
     }
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_gof_chunk(g));
-    auto p = decode_gof_payload(bytes, header_, g, labels_, graph_,
-                                g == 0 ? std::span<const float>() : std::span<const float>(first_frame_),
-                                DecodeDepth::kAll);
-    if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+    auto p =
+        decode_gof_payload(bytes, header_, g, labels_, graph_,
+                           g == 0 ? std::span<const float>() : std::span<const float>(first_frame_), DecodeDepth::kAll);
+    if (!p.ok())
+      return std::move(p).take_status().context(
+          fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
     if (p->cluster_mode == ClusterMode::kNew) labels_ = std::move(p->labels);
     if (p->cluster_mode == ClusterMode::kSingle) labels_.clear();
     labels_for_ = g;
     frames_.assign((size_t{layout.frames} + 1) * stride, 0.0f);
-    reconstruct_gof(layout, *p, value_shift(header_), labels_, g == 0 ? std::span<const float>() : std::span<const float>(first_frame_),
-                    frames_);
+    reconstruct_gof(layout, *p, value_shift(header_), labels_,
+                    g == 0 ? std::span<const float>() : std::span<const float>(first_frame_), frames_);
     if (layout.has_lookahead) {
       first_frame_.assign(frames_.end() - static_cast<std::ptrdiff_t>(stride), frames_.end());
       first_frame_for_ = g + 1;

@@ -43,8 +43,8 @@ struct FileReport {
     uint64_t bytes = 0;
     GofSteps steps;
     ClusterMode cluster_mode = ClusterMode::kSingle;
-    uint64_t lf_bytes = 0;               // of the LF stream
-    std::vector<uint64_t> hf_bytes;      // of each HF level's stream
+    uint64_t lf_bytes = 0;           // of the LF stream
+    std::vector<uint64_t> hf_bytes;  // of each HF level's stream
   };
   std::vector<Gof> gofs;
   // The payload of the optional 'M' chunk (CRC checked; parse with
@@ -55,10 +55,8 @@ struct FileReport {
 class Decoder final : public FrameSource {
  public:
   ~Decoder() override;
-  static StatusOr<std::unique_ptr<Decoder>> open(std::unique_ptr<ByteSource> source,
-                                                 const DecoderLimits& limits = {});
-  static StatusOr<std::unique_ptr<Decoder>> open_file(const std::string& path,
-                                                      const DecoderLimits& limits = {});
+  static StatusOr<std::unique_ptr<Decoder>> open(std::unique_ptr<ByteSource> source, const DecoderLimits& limits = {});
+  static StatusOr<std::unique_ptr<Decoder>> open_file(const std::string& path, const DecoderLimits& limits = {});
 
   const SequenceInfo& info() const override { return info_; }
   const Connectivity* connectivity() const override { return &connectivity_; }
@@ -118,18 +116,18 @@ class Decoder final : public FrameSource {
 
   // State of the GOF decoded last.
   int64_t current_ = -1;
-  HugeVector<float> frames_;         // (frames + 1) x 3V
-  std::vector<uint8_t> labels_;      // labels in force for current_
-  int64_t labels_for_ = -1;          // the GOF labels_ belongs to
-  std::vector<float> first_frame_;   // frame 0 of GOF first_frame_for_
+  HugeVector<float> frames_;        // (frames + 1) x 3V
+  std::vector<uint8_t> labels_;     // labels in force for current_
+  int64_t labels_for_ = -1;         // the GOF labels_ belongs to
+  std::vector<float> first_frame_;  // frame 0 of GOF first_frame_for_
   int64_t first_frame_for_ = -1;
 
   std::mutex pipeline_mutex_;
   std::condition_variable pipeline_changed_;
-  std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
-  HugeVector<int32_t> spare_q_;                  // a done GOF's buffer, reused
-  HugeVector<float> spare_frames_;               // frames of a GOF handed out before, reused
-  std::vector<uint8_t> spare_bytes_;             // a done GOF's chunk, reused (fresh pages cost faults)
+  std::deque<std::shared_ptr<Pending>> pipeline_;               // consecutive GOFs, at most 2
+  HugeVector<int32_t> spare_q_;                                 // a done GOF's buffer, reused
+  HugeVector<float> spare_frames_;                              // frames of a GOF handed out before, reused
+  std::vector<uint8_t> spare_bytes_;                            // a done GOF's chunk, reused (fresh pages cost faults)
   std::vector<std::unique_ptr<SpatialScratch>> spare_scratch_;  // the jobs', reused
   bool pool_tried_ = false;
   std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes

@@ -36,16 +36,16 @@
 namespace meshseq::codec {
 
 struct SubbandModel {
-  GgdFit fit;              // of the coefficients (LF: of their spatial differences)
+  GgdFit fit;  // of the coefficients (LF: of their spatial differences)
   // Of what the entropy coder sees when a prediction precedes it (the
   // default profile's spatial DPCM): the rate comes from this, the
   // distortion from `fit` (measured closer to the truth than the residuals'
   // distribution, which ignores how DPCM errors spread to the neighbours).
   std::optional<GgdFit> rate_fit;
-  double count = 0.0;      // coefficients of the subband in the chunk
-  double weight = 1.0;     // synthesis weight w_b (open loop)
-  double correction = 1.0; // actual / modelled bits
-  bool lf = false;         // LF: distortion q^2 / 12 (values spread far wider than q)
+  double count = 0.0;       // coefficients of the subband in the chunk
+  double weight = 1.0;      // synthesis weight w_b (open loop)
+  double correction = 1.0;  // actual / modelled bits
+  bool lf = false;          // LF: distortion q^2 / 12 (values spread far wider than q)
 };
 
 struct AllocationProblem {

@@ -176,8 +176,7 @@ std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t 
   return label;
 }
 
-Displacements estimate_displacements(std::span<const float> frames, size_t stride,
-                                     std::span<const uint32_t> reference,
+Displacements estimate_displacements(std::span<const float> frames, size_t stride, std::span<const uint32_t> reference,
                                      std::span<const uint8_t> labels, uint32_t clusters, float step) {
   const size_t vertices = stride / 3;
   Displacements d;
@@ -199,9 +198,8 @@ Displacements estimate_displacements(std::span<const float> frames, size_t strid
     for (uint32_t c = 0; c < clusters; ++c) {
       for (int a = 0; a < 3; ++a) {
         const double mean = members[c] ? sum[c * 3 + a] / static_cast<double>(members[c]) : 0.0;
-        d.q[(size_t{t} * clusters + c) * 3 + static_cast<size_t>(a)] =
-            static_cast<int32_t>(std::clamp(std::nearbyint(mean / step), -double{kMaxQuantized},
-                                            double{kMaxQuantized}));
+        d.q[(size_t{t} * clusters + c) * 3 + static_cast<size_t>(a)] = static_cast<int32_t>(
+            std::clamp(std::nearbyint(mean / step), -double{kMaxQuantized}, double{kMaxQuantized}));
       }
     }
   }

@@ -26,8 +26,7 @@ std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t 
                                           std::span<const uint32_t> reference, uint32_t clusters);
 
 // Mean displacement per cluster and frame, quantized with `step`.
-Displacements estimate_displacements(std::span<const float> frames, size_t stride,
-                                     std::span<const uint32_t> reference,
+Displacements estimate_displacements(std::span<const float> frames, size_t stride, std::span<const uint32_t> reference,
                                      std::span<const uint8_t> labels, uint32_t clusters, float step);
 
 }  // namespace meshseq::codec

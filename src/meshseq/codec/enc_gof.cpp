@@ -16,14 +16,13 @@ namespace {
 
 inline int32_t quantize_value(float v, float step) {
   const double k = std::nearbyint(static_cast<double>(v) / static_cast<double>(step));
-  return static_cast<int32_t>(
-      std::clamp(k, -static_cast<double>(kMaxQuantized), static_cast<double>(kMaxQuantized)));
+  return static_cast<int32_t>(std::clamp(k, -static_cast<double>(kMaxQuantized), static_cast<double>(kMaxQuantized)));
 }
 
 }  // namespace
 
-GofEncoder::GofEncoder(const FileHeader& header, const Connectivity& connectivity,
-                       std::span<const uint32_t> traversal, double quality)
+GofEncoder::GofEncoder(const FileHeader& header, const Connectivity& connectivity, std::span<const uint32_t> traversal,
+                       double quality)
     : h_(header),
       quality_(quality),
       stride_(size_t{header.vertex_count} * 3),
@@ -156,8 +155,8 @@ void GofEncoder::set_uniform_steps(GofPayload& g) const {
 // positive number (an unreachable rate target drives the allocation to
 // infinity) becomes one that codes the subband as zeros.
 void GofEncoder::bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const {
-  const double range = h_.profile == Profile::kPaper ? kMaxQuantized / 2.0
-                                                     : static_cast<double>(kMaxSpatialValue / kFractionOne) / 2.0;
+  const double range =
+      h_.profile == Profile::kPaper ? kMaxQuantized / 2.0 : static_cast<double>(kMaxSpatialValue / kFractionOne) / 2.0;
   auto bound = [&](float& step, const std::vector<const float*>& frames, size_t axis) {
     double peak = 0.0;
     for (const float* f : frames) {
@@ -202,7 +201,8 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
   g.predictors.assign(size_t{layout.frames} + 1, Predictors{});
   std::vector<std::vector<SpatialFrame>> streams;
   streams.push_back(lf_spatial_frames(g, layout, stride_, reference, coefficients_.data(), carry.original.data()));
-  for (uint32_t j = 1; j <= h_.levels; ++j) streams.push_back(hf_spatial_frames(g, layout, j, stride_, coefficients_.data()));
+  for (uint32_t j = 1; j <= h_.levels; ++j)
+    streams.push_back(hf_spatial_frames(g, layout, j, stride_, coefficients_.data()));
   std::vector<std::function<bool()>> tasks;
   for (size_t k = 0; k < streams.size(); ++k) {
     tasks.push_back([&, k] {

@@ -5,8 +5,8 @@
 
 namespace meshseq::codec {
 
-RateController::RateController(const FileHeader& h, std::optional<double> target_bpvf,
-                               std::optional<double> target_kg, bool two_pass)
+RateController::RateController(const FileHeader& h, std::optional<double> target_bpvf, std::optional<double> target_kg,
+                               bool two_pass)
     : h_(h), target_bpvf_(target_bpvf), target_kg_(target_kg), two_pass_(two_pass), corrections_(h.levels + 1, 1.0) {}
 
 void RateController::start(uint64_t bytes_before_gofs, uint64_t extra_tail_bytes) {

@@ -8,8 +8,7 @@
 namespace meshseq::codec {
 namespace {
 
-constexpr std::array<double, 13> kShapes = {0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9,
-                                            1.0, 1.2, 1.4, 1.7, 2.0, 2.5};
+constexpr std::array<double, 13> kShapes = {0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.4, 1.7, 2.0, 2.5};
 constexpr double kMinLog2Step = -4.0, kMaxLog2Step = 8.0, kLog2StepDelta = 0.125;
 constexpr int kSteps = static_cast<int>((kMaxLog2Step - kMinLog2Step) / kLog2StepDelta) + 1;
 
@@ -54,9 +53,7 @@ struct Ggd {
       scale[m] = std::pow(alpha, m) * std::tgamma((m + 1) / nu) / (2.0 * std::tgamma(1.0 / nu));
     }
   }
-  double partial(int m, double u) const {
-    return scale[m] * gamma_p((m + 1) / nu, std::pow(u / alpha, nu));
-  }
+  double partial(int m, double u) const { return scale[m] * gamma_p((m + 1) / nu, std::pow(u / alpha, nu)); }
   // Differential entropy in bits.
   double entropy_bits() const {
     return (1.0 / nu) / std::log(2.0) + std::log2(2.0 * alpha * std::tgamma(1.0 / nu) / nu);
@@ -117,8 +114,7 @@ RateDistortion at_shape(size_t s, double log2_step) {
   const RateDistortion& b = t.values[s * kSteps + i + 1];
   // Distortion interpolates in the log domain (it spans decades).
   return {a.rate + f * (b.rate - a.rate),
-          std::exp(std::log(std::max(a.distortion, 1e-300)) * (1 - f) +
-                   std::log(std::max(b.distortion, 1e-300)) * f)};
+          std::exp(std::log(std::max(a.distortion, 1e-300)) * (1 - f) + std::log(std::max(b.distortion, 1e-300)) * f)};
 }
 
 double moment_ratio(double nu) {

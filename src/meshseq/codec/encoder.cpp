@@ -56,8 +56,8 @@ class RangeCheckedSource final : public FrameSource {
         return InvalidArgument("frame {}: vertex {}: coordinate {} is not finite", index, i / 3, xyz[i]);
       }
       if (std::fabs(double{xyz[i]}) > kMaxCoordinate) {
-        return LimitExceeded("frame {}: vertex {}: coordinate {} is beyond the codec's range (+-2^64)",
-                             index, i / 3, xyz[i]);
+        return LimitExceeded("frame {}: vertex {}: coordinate {} is beyond the codec's range (+-2^64)", index, i / 3,
+                             xyz[i]);
       }
     }
     return {};
@@ -134,7 +134,8 @@ class GofReader {
     std::copy(carry.original.begin(), carry.original.end(), frames.begin());
     const uint32_t count = layout.frames + (layout.has_lookahead ? 1 : 0);
     for (uint32_t t = 1; t < count; ++t) {
-      MESHSEQ_RETURN_IF_ERROR(source_.read_frame(first + t, std::span<float>(frames).subspan(size_t{t} * stride_, stride_)));
+      MESHSEQ_RETURN_IF_ERROR(
+          source_.read_frame(first + t, std::span<float>(frames).subspan(size_t{t} * stride_, stride_)));
     }
     const auto end_of_gof = frames.begin() + static_cast<std::ptrdiff_t>(size_t{layout.frames} * stride_);
     originals.assign(frames.begin(), end_of_gof);
@@ -144,7 +145,8 @@ class GofReader {
 
   double spread(const HugeVector<float>& originals) const {
     double s = 0;
-    for (size_t o = 0; o < originals.size(); o += stride_) s += frame_spread(std::span<const float>(originals).subspan(o, stride_));
+    for (size_t o = 0; o < originals.size(); o += stride_)
+      s += frame_spread(std::span<const float>(originals).subspan(o, stride_));
     return s;
   }
 
@@ -223,8 +225,8 @@ Status validate_options(const EncoderOptions& o) {
 
 namespace {
 
-StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink& out,
-                                        const EncoderOptions& options, FrameSink* reconstruction) {
+StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink& out, const EncoderOptions& options,
+                                        FrameSink* reconstruction) {
   const auto start = std::chrono::steady_clock::now();
   MESHSEQ_RETURN_IF_ERROR(validate_options(options));
   RangeCheckedSource source(unchecked_source);
@@ -492,7 +494,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
       if (reconstruction) MESHSEQ_RETURN_IF_ERROR(reconstruction->write_frame(rec));
     }
     if (layout.has_lookahead) {
-      carry.reconstructed.assign(recon.begin() + static_cast<std::ptrdiff_t>(size_t{layout.frames} * stride), recon.end());
+      carry.reconstructed.assign(recon.begin() + static_cast<std::ptrdiff_t>(size_t{layout.frames} * stride),
+                                 recon.end());
     }
     if (options.progress) options.progress(g * h.gof_size + layout.frames, h.frame_count);
   }
@@ -537,8 +540,8 @@ StatusOr<EncodeResult> encode_file(FrameSource& source, const std::string& path,
   return r;
 }
 
-StatusOr<EncodeResult> encode_memory(FrameSource& source, std::vector<uint8_t>* bytes,
-                                     const EncoderOptions& options, FrameSink* reconstruction) {
+StatusOr<EncodeResult> encode_memory(FrameSource& source, std::vector<uint8_t>* bytes, const EncoderOptions& options,
+                                     FrameSink* reconstruction) {
   bytes->clear();
   MemorySink sink(bytes);
   return encode(source, sink, options, reconstruction);

@@ -90,12 +90,10 @@ StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderO
 
 // Encodes into a file, written to a temporary file and renamed at the end.
 StatusOr<EncodeResult> encode_file(FrameSource& source, const std::string& path, bool overwrite,
-                                   const EncoderOptions& options,
-                                   FrameSink* reconstruction = nullptr);
+                                   const EncoderOptions& options, FrameSink* reconstruction = nullptr);
 
 // Encodes into memory.
-StatusOr<EncodeResult> encode_memory(FrameSource& source, std::vector<uint8_t>* bytes,
-                                     const EncoderOptions& options,
+StatusOr<EncodeResult> encode_memory(FrameSource& source, std::vector<uint8_t>* bytes, const EncoderOptions& options,
                                      FrameSink* reconstruction = nullptr);
 
 Status validate_options(const EncoderOptions& options);

@@ -28,8 +28,7 @@ int label_bits(uint32_t clusters) {
 }
 
 struct LabelModel {
-  explicit LabelModel(uint32_t clusters)
-      : bits(label_bits(clusters)), nodes(size_t{clusters} << bits) {}
+  explicit LabelModel(uint32_t clusters) : bits(label_bits(clusters)), nodes(size_t{clusters} << bits) {}
   int bits;
   std::vector<BitModel> nodes;  // [previous label][tree node]
   BitModel* tree(uint32_t previous) { return &nodes[size_t{previous} << bits]; }
@@ -53,8 +52,8 @@ std::vector<uint8_t> encode_labels(std::span<const uint8_t> labels, uint32_t clu
   return enc.finish();
 }
 
-bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters,
-                   std::span<const uint32_t> order, std::vector<uint8_t>* labels) {
+bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters, std::span<const uint32_t> order,
+                   std::vector<uint8_t>* labels) {
   RangeDecoder dec(bytes);
   LabelModel m(clusters);
   labels->assign(order.size(), 0);
@@ -76,16 +75,15 @@ bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters,
 // linear extrapolation; the look-ahead vector relative to the last frame
 // (LookaheadReference::kLastFrame) is a one-frame motion, predicted by the
 // last one-frame motion.
-int64_t predict_displacement(const Displacements& d, uint32_t t, uint32_t c, int a,
-                             uint32_t gof_frames, bool lookahead_from_last) {
+int64_t predict_displacement(const Displacements& d, uint32_t t, uint32_t c, int a, uint32_t gof_frames,
+                             bool lookahead_from_last) {
   auto at = [&](uint32_t tt) { return d.sent(tt, c, a); };
   if (t == gof_frames && lookahead_from_last) return t >= 2 ? at(t - 1) - at(t - 2) : 0;
   if (t == 1) return 0;
   return 2 * at(t - 1) - at(t - 2);
 }
 
-std::vector<uint8_t> encode_displacements(const Displacements& d, uint32_t gof_frames,
-                                          bool lookahead_from_last) {
+std::vector<uint8_t> encode_displacements(const Displacements& d, uint32_t gof_frames, bool lookahead_from_last) {
   RangeEncoder enc;
   SIntModel models[3];
   for (uint32_t t = 1; t < d.frames; ++t) {
@@ -100,8 +98,8 @@ std::vector<uint8_t> encode_displacements(const Displacements& d, uint32_t gof_f
   return enc.finish();
 }
 
-bool decode_displacements(std::span<const uint8_t> bytes, uint32_t gof_frames,
-                          bool lookahead_from_last, Displacements* d) {
+bool decode_displacements(std::span<const uint8_t> bytes, uint32_t gof_frames, bool lookahead_from_last,
+                          Displacements* d) {
   RangeDecoder dec(bytes);
   SIntModel models[3];
   for (uint32_t t = 1; t < d->frames; ++t) {
@@ -156,7 +154,8 @@ int value_shift(const FileHeader& header) { return header.profile == Profile::kP
 std::vector<int32_t> lf_reference(std::span<const float> first_frame, const std::array<float, 3>& step) {
   std::vector<int32_t> r(first_frame.size());
   for (size_t i = 0; i < r.size(); ++i) {
-    const double k = std::nearbyint(static_cast<double>(first_frame[i]) * kFractionOne / static_cast<double>(step[i % 3]));
+    const double k =
+        std::nearbyint(static_cast<double>(first_frame[i]) * kFractionOne / static_cast<double>(step[i % 3]));
     r[i] = static_cast<int32_t>(
         std::clamp(k, -static_cast<double>(kMaxSpatialValue), static_cast<double>(kMaxSpatialValue)));
   }
@@ -221,9 +220,8 @@ CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& conne
   return in_traversal ? make_graph_in_order(connectivity, traversal) : make_breadth_first_graph(connectivity);
 }
 
-std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout,
-                                        const FileHeader& header, const CodingGraph& graph,
-                                        std::span<const float> first_frame) {
+std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout, const FileHeader& header,
+                                        const CodingGraph& graph, std::span<const float> first_frame) {
   const std::span<const uint32_t> order = graph.order;
   const bool spatial = header.profile != Profile::kPaper;
   ByteWriter w;
@@ -255,7 +253,8 @@ std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout
   std::vector<std::vector<SpatialFrame>> stream_frames(streams);
   std::vector<int32_t> reference;
   if (spatial) {
-    if (gof.predictors.size() != size_t{layout.frames} + 1) gof.predictors.assign(size_t{layout.frames} + 1, Predictors{});
+    if (gof.predictors.size() != size_t{layout.frames} + 1)
+      gof.predictors.assign(size_t{layout.frames} + 1, Predictors{});
     reference = lf_reference(first_frame, gof.steps.lf);
     stream_frames[0] = lf_spatial_frames(gof, layout, stride, reference, nullptr, nullptr);
     for (uint32_t j = 1; j < streams; ++j) stream_frames[j] = hf_spatial_frames(gof, layout, j, stride, nullptr);
@@ -300,17 +299,15 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
   ByteReader r(bytes);
   uint64_t index = 0, first = 0, frames = 0;
   uint8_t flags = 0, mode = 0;
-  if (!r.read_varint(&index) || !r.read_varint(&first) || !r.read_varint(&frames) ||
-      !r.read_le(&flags)) {
+  if (!r.read_varint(&index) || !r.read_varint(&first) || !r.read_varint(&frames) || !r.read_le(&flags)) {
     return Corrupt("GOF header truncated");
   }
   const GofLayout layout = gof_layout_for(header, expected_index);
   d->layout = layout;
-  if (index != expected_index || first != uint64_t{expected_index} * header.gof_size ||
-      frames != layout.frames || flags != (layout.has_lookahead ? 1 : 0)) {
-    return Corrupt("GOF {} header says GOF {} (frames {}..+{}), expected frames {}..+{}",
-                   expected_index, index, first, frames, uint64_t{expected_index} * header.gof_size,
-                   layout.frames);
+  if (index != expected_index || first != uint64_t{expected_index} * header.gof_size || frames != layout.frames ||
+      flags != (layout.has_lookahead ? 1 : 0)) {
+    return Corrupt("GOF {} header says GOF {} (frames {}..+{}), expected frames {}..+{}", expected_index, index, first,
+                   frames, uint64_t{expected_index} * header.gof_size, layout.frames);
   }
   g.index = expected_index;
   g.first_frame = static_cast<uint32_t>(first);
@@ -336,10 +333,8 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
   if (!r.read_le(&mode) || !r.read_le(&g.displacements.step)) return Corrupt("GOF cluster mode truncated");
   if (mode > 2) return Corrupt("GOF cluster mode {}", mode);
   g.cluster_mode = static_cast<ClusterMode>(mode);
-  if (!std::isfinite(g.displacements.step) || g.displacements.step < 0.0f ||
-      g.displacements.step > kMaxStep) {
-    return Corrupt("GOF displacement step {} is not 0 or a positive number up to 2^80",
-                   g.displacements.step);
+  if (!std::isfinite(g.displacements.step) || g.displacements.step < 0.0f || g.displacements.step > kMaxStep) {
+    return Corrupt("GOF displacement step {} is not 0 or a positive number up to 2^80", g.displacements.step);
   }
   const uint32_t clusters = g.cluster_mode == ClusterMode::kSingle ? 1 : header.clusters;
   if (g.cluster_mode == ClusterMode::kPrevious && depth == DecodeDepth::kAll &&
@@ -356,8 +351,8 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
   }
   g.displacements.clusters = clusters;
   g.displacements.frames = layout.frames + (layout.has_lookahead ? 1 : 0);
-  g.displacements.lookahead_chained = layout.has_lookahead &&
-      header.lookahead_reference == static_cast<uint8_t>(LookaheadReference::kLastFrame);
+  g.displacements.lookahead_chained =
+      layout.has_lookahead && header.lookahead_reference == static_cast<uint8_t>(LookaheadReference::kLastFrame);
   g.displacements.q.assign(size_t{g.displacements.frames} * clusters * 3, 0);
   if (!read_stream(r, &s)) return Truncated("GOF displacement stream truncated");
   g.displacement_bytes = s.size();
@@ -426,8 +421,7 @@ Status GofDecoding::status() const {
 }
 
 StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const FileHeader& header,
-                                        uint32_t expected_index,
-                                        std::span<const uint8_t> previous_labels,
+                                        uint32_t expected_index, std::span<const uint8_t> previous_labels,
                                         const CodingGraph& graph, std::span<const float> first_frame,
                                         DecodeDepth depth) {
   MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<GofDecoding> d,
@@ -443,9 +437,8 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
   return std::move(d->payload);
 }
 
-void reconstruct_gof(const GofLayout& layout, const GofPayload& gof, int shift,
-                     std::span<const uint8_t> labels, std::span<const float> first_frame,
-                     std::span<float> out) {
+void reconstruct_gof(const GofLayout& layout, const GofPayload& gof, int shift, std::span<const uint8_t> labels,
+                     std::span<const float> first_frame, std::span<float> out) {
   const size_t stride = out.size() / (size_t{layout.frames} + 1);
   auto dequantize_frame = [&](uint32_t t, const std::array<float, 3>& step) {
     const int32_t* q = gof.q.data() + size_t{t} * stride;

@@ -71,9 +71,8 @@ std::vector<uint32_t> chunk_lf_frames(const GofLayout& layout, bool first_gof);
 // the spatial coder predicts from); see coding_graph_for().
 // `first_frame`: the decoded frame 0 of the GOF (empty for GOF 0), which the
 // default profile's LF prediction refers to.
-std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout,
-                                        const FileHeader& header, const CodingGraph& graph,
-                                        std::span<const float> first_frame);
+std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout, const FileHeader& header,
+                                        const CodingGraph& graph, std::span<const float> first_frame);
 
 // How much of a chunk to entropy-decode; every stream's length is always
 // read and checked (so `info` can count bits without decoding).
@@ -82,8 +81,7 @@ enum class DecodeDepth { kFraming, kLabels, kLowFrequency, kAll };
 // `previous_labels`: labels in force before this GOF (for kPrevious; may be
 // empty below DecodeDepth::kAll).
 StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const FileHeader& header,
-                                        uint32_t expected_index,
-                                        std::span<const uint8_t> previous_labels,
+                                        uint32_t expected_index, std::span<const uint8_t> previous_labels,
                                         const CodingGraph& graph, std::span<const float> first_frame,
                                         DecodeDepth depth = DecodeDepth::kAll);
 
@@ -171,9 +169,8 @@ CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& conne
 // frames 0..frames-1 are the decoded positions; frame `frames` (with a
 // look-ahead) the decoded first frame of the next GOF. `first_frame` is the
 // decoded frame 0 (the previous chunk's look-ahead), empty for GOF 0.
-void reconstruct_gof(const GofLayout& layout, const GofPayload& gof, int shift,
-                     std::span<const uint8_t> labels, std::span<const float> first_frame,
-                     std::span<float> out);
+void reconstruct_gof(const GofLayout& layout, const GofPayload& gof, int shift, std::span<const uint8_t> labels,
+                     std::span<const float> first_frame, std::span<float> out);
 
 // The layout of GOF `index` of a file.
 GofLayout gof_layout_for(const FileHeader& header, uint32_t index);

@@ -25,17 +25,17 @@
 namespace meshseq::codec {
 
 struct HfFrame {
-  uint32_t t;      // local frame index, odd multiple of 2^(level-1)
-  uint32_t left;   // t - s
-  uint32_t right;  // t + s, the look-ahead frame, or t - s at the sequence end
-  bool cubic = false;       // four-tap prediction
-  uint32_t far_left = 0;    // t - 3s (cubic only)
-  uint32_t far_right = 0;   // t + 3s (cubic only)
+  uint32_t t;              // local frame index, odd multiple of 2^(level-1)
+  uint32_t left;           // t - s
+  uint32_t right;          // t + s, the look-ahead frame, or t - s at the sequence end
+  bool cubic = false;      // four-tap prediction
+  uint32_t far_left = 0;   // t - 3s (cubic only)
+  uint32_t far_right = 0;  // t + 3s (cubic only)
 };
 
 struct GofLayout {
-  uint32_t frames = 0;        // frames of this GOF (local 0..frames-1)
-  bool has_lookahead = false; // frame `frames` exists as a predictor
+  uint32_t frames = 0;         // frames of this GOF (local 0..frames-1)
+  bool has_lookahead = false;  // frame `frames` exists as a predictor
   uint32_t levels = 0;
   // LF positions inside the GOF (multiples of 2^levels, < frames).
   std::vector<uint32_t> lf;

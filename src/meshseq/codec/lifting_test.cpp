@@ -1,3 +1,5 @@
+#include "meshseq/codec/lifting.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,7 +8,6 @@
 #include <vector>
 
 #include "meshseq/codec/gof_layout.h"
-#include "meshseq/codec/lifting.h"
 
 namespace meshseq::codec {
 namespace {

@@ -96,7 +96,8 @@ TEST_P(RateTarget, AnUnreachableLastGofDoesNotSpendWithoutLimit) {
   // and finer steps only code the noise.
   Sequence s = make_sample_animation({32, 48, 79});
   float lo = INFINITY, hi = -INFINITY;
-  for (size_t i = 0; i < s.frame(64).size(); i += 3) lo = std::min(lo, s.frame(64)[i]), hi = std::max(hi, s.frame(64)[i]);
+  for (size_t i = 0; i < s.frame(64).size(); i += 3)
+    lo = std::min(lo, s.frame(64)[i]), hi = std::max(hi, s.frame(64)[i]);
   uint32_t seed = 1;
   for (uint32_t k = 65; k < 79; ++k) {
     for (size_t i = 0; i < s.frame(k).size(); ++i) {

@@ -208,7 +208,8 @@ TEST(Robustness, DisplacementsStayWithinTheDecodersRange) {
   for (uint32_t k = 0; k < 5; ++k) {
     for (uint32_t v = 0; v < 4; ++v) {
       for (uint32_t a = 0; a < 3; ++a) {
-        s.positions[(k * 4 + v) * 3 + a] = (k == 0 ? 1e-6f * static_cast<float>(v) : static_cast<float>(k * (v + 1))) + a;
+        s.positions[(k * 4 + v) * 3 + a] =
+            (k == 0 ? 1e-6f * static_cast<float>(v) : static_cast<float>(k * (v + 1))) + a;
       }
     }
   }

@@ -35,7 +35,8 @@ constexpr std::array<double, 1025> make_inverses() {
 }
 constexpr auto kInverse = make_inverses();
 [[gnu::always_inline]] inline int64_t mean_of(int64_t sum, uint32_t n) {
-  if (n >= kInverse.size()) [[unlikely]] return round_div(sum, n);
+  if (n >= kInverse.size()) [[unlikely]]
+    return round_div(sum, n);
   const double q = static_cast<double>(sum) * kInverse[n];
   return static_cast<int64_t>(q >= 0 ? q + 0.5 : q - 0.5);
 }
@@ -187,20 +188,29 @@ struct Weights {
     w->t = is_temporal(p) ? 1 : 0;
     w->zero = p == Predictor::kZero;
     switch (p) {
-      case Predictor::kZero: w->a = 0, w->b = 0; return true;
+      case Predictor::kZero:
+        w->a = 0, w->b = 0;
+        return true;
       case Predictor::kMean:
-      case Predictor::kTemporalMean: w->a = 2, w->b = 0; return true;
+      case Predictor::kTemporalMean:
+        w->a = 2, w->b = 0;
+        return true;
       case Predictor::kParallelogram:
-      case Predictor::kTemporalParallelogram: w->a = 0, w->b = 2; return true;
-      case Predictor::kMeanParallelogram: w->a = 1, w->b = 1; return true;
-      default: return false;
+      case Predictor::kTemporalParallelogram:
+        w->a = 0, w->b = 2;
+        return true;
+      case Predictor::kMeanParallelogram:
+        w->a = 1, w->b = 1;
+        return true;
+      default:
+        return false;
     }
   }
 };
 
 template <bool kReference>
-inline __attribute__((always_inline)) int64_t predict_weighted(const Weights& w, int a, const NeighbourSums& s, uint32_t n,
-                                                               const int32_t* cur, const int32_t* ref,
+inline __attribute__((always_inline)) int64_t predict_weighted(const Weights& w, int a, const NeighbourSums& s,
+                                                               uint32_t n, const int32_t* cur, const int32_t* ref,
                                                                const std::array<int32_t, 3>& t, uint32_t j, bool lf) {
   const int64_t base = kReference ? w.t * value_at(ref, j, a) : 0;
   if (n == 0) return w.zero ? 0 : (kReference && w.t ? base : (lf && j > 0 ? value_at(cur, j - 1, a) : 0));
@@ -370,7 +380,8 @@ bool code_stream(Coder& coder, std::span<const SpatialFrame> frames, const Codin
         {
           const auto& t = g.parallelogram[j];
           if constexpr (P0 == kWeighted) {
-            for (int a = 0; a < 3; ++a) pred[a] = predict_weighted<kReference>(weights[a], a, sums, count, cur, ref, t, j, lf);
+            for (int a = 0; a < 3; ++a)
+              pred[a] = predict_weighted<kReference>(weights[a], a, sums, count, cur, ref, t, j, lf);
           } else {
             pred[0] = predict_axis(P0 < 0 ? chosen[0] : static_cast<Predictor>(P0), 0, sums, count, cur, ref, t, j, lf);
             pred[1] = predict_axis(P1 < 0 ? chosen[1] : static_cast<Predictor>(P1), 1, sums, count, cur, ref, t, j, lf);

@@ -8,18 +8,15 @@ namespace meshseq::connectivity {
 
 namespace {
 
-StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                                   const DecodeLimits& limits) {
+StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vertex_count, const DecodeLimits& limits) {
   if (bytes.empty()) return Truncated("connectivity: empty");
   if (vertex_count > limits.max_vertices) {
-    return LimitExceeded("connectivity: {} vertices exceed the decoder limit of {}", vertex_count,
-                         limits.max_vertices);
+    return LimitExceeded("connectivity: {} vertices exceed the decoder limit of {}", vertex_count, limits.max_vertices);
   }
   Decoded out;
   switch (bytes[0]) {
     case static_cast<uint8_t>(Method::kIndexDelta): {
-      MESHSEQ_ASSIGN_OR_RETURN(out.connectivity,
-                               decode_index_delta(bytes.subspan(1), vertex_count, limits));
+      MESHSEQ_ASSIGN_OR_RETURN(out.connectivity, decode_index_delta(bytes.subspan(1), vertex_count, limits));
       return out;
     }
     case static_cast<uint8_t>(Method::kToumaGotsman):
@@ -31,8 +28,7 @@ StatusOr<Decoded> decode_unguarded(std::span<const uint8_t> bytes, uint32_t vert
 
 }  // namespace
 
-StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                         const DecodeLimits& limits) {
+StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count, const DecodeLimits& limits) {
   return no_throw("connectivity", [&] { return decode_unguarded(bytes, vertex_count, limits); });
 }
 

@@ -81,7 +81,6 @@ StatusOr<Encoded> encode(const Connectivity& connectivity, const EncodeOptions& 
 // byte offset), counts beyond `limits` kLimitExceeded, an unknown method or
 // flag kUnsupported; never an index out of range, and time linear in the
 // output. `vertex_count` is what the container's header says.
-StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count,
-                         const DecodeLimits& limits = {});
+StatusOr<Decoded> decode(std::span<const uint8_t> bytes, uint32_t vertex_count, const DecodeLimits& limits = {});
 
 }  // namespace meshseq::connectivity

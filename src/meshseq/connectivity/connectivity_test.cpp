@@ -251,7 +251,7 @@ TEST(ToumaGotsman, GridWithBoundaryUsesOneDummyVertex) {
 TEST(ToumaGotsman, SeveralComponentsAndIsolatedVertices) {
   Connectivity c = make_torus(5, 4);
   const Connectivity t = make_tetrahedron(c.vertex_count + 3);  // 3 isolated vertices before it
-  c.vertex_count = t.vertex_count + 2;                           // and 2 after
+  c.vertex_count = t.vertex_count + 2;                          // and 2 after
   c.triangles.insert(c.triangles.end(), t.triangles.begin(), t.triangles.end());
   Sequence grid = testing::make_wave_sequence(4, 4, 1);
   for (Triangle tri : grid.connectivity.triangles) {
@@ -283,9 +283,9 @@ TEST(ToumaGotsman, HighValencesAndLongBoundariesUseTheEscapes) {
   ASSERT_TRUE(is_closed_oriented_manifold(c));
   expect_round_trip_both(c);
   // Without its lower half: a cone whose boundary loop has 40 edges.
-  c.triangles.erase(std::remove_if(c.triangles.begin(), c.triangles.end(),
-                                   [&](const Triangle& t) { return t[0] == n + 1; }),
-                    c.triangles.end());
+  c.triangles.erase(
+      std::remove_if(c.triangles.begin(), c.triangles.end(), [&](const Triangle& t) { return t[0] == n + 1; }),
+      c.triangles.end());
   TgStats stats;
   expect_round_trip(c, true, &stats);
   EXPECT_EQ(stats.dummy_vertices, 1u);
@@ -381,10 +381,10 @@ TEST(ToumaGotsman, InconsistentOrientationAndMoebiusStrip) {
 TEST(ToumaGotsman, DuplicateAndDegenerateFacesComeBackAsInput) {
   Sequence s = testing::make_wave_sequence(5, 4, 1);
   Connectivity c = s.connectivity;
-  c.triangles.push_back(c.triangles[3]);                                   // duplicate
+  c.triangles.push_back(c.triangles[3]);                                             // duplicate
   c.triangles.push_back({c.triangles[3][1], c.triangles[3][2], c.triangles[3][0]});  // rotated
   c.triangles.push_back({c.triangles[5][0], c.triangles[5][2], c.triangles[5][1]});  // flipped twin
-  c.triangles.push_back({2, 2, 7});                                        // degenerate
+  c.triangles.push_back({2, 2, 7});                                                  // degenerate
   c.triangles.push_back({4, 4, 4});
   c.triangles.push_back({2, 2, 7});
   TgStats stats;
@@ -473,10 +473,8 @@ class RealMeshes : public ::testing::TestWithParam<RealMesh> {};
 // Bounds a little above what the coder reaches today (docs/CONNECTIVITY.md),
 // so that a change that costs bits shows up here.
 INSTANTIATE_TEST_SUITE_P(Data, RealMeshes,
-                         ::testing::Values(RealMesh{"chicken", 2.40, 5.1},
-                                           RealMesh{"cow", 1.75, 3.4},
-                                           RealMesh{"horse-gallop", 1.85, 4.8},
-                                           RealMesh{"samba", 2.05, 7.2}),
+                         ::testing::Values(RealMesh{"chicken", 2.40, 5.1}, RealMesh{"cow", 1.75, 3.4},
+                                           RealMesh{"horse-gallop", 1.85, 4.8}, RealMesh{"samba", 2.05, 7.2}),
                          [](const ::testing::TestParamInfo<RealMesh>& param) {
                            std::string n = param.param.name;
                            std::replace(n.begin(), n.end(), '-', '_');
@@ -504,10 +502,10 @@ TEST_P(RealMeshes, RoundTripWithinTheRateBounds) {
 // (extra faces), an isolated vertex, and the permutation.
 Connectivity small_everything_mesh() {
   Connectivity c = testing::make_wave_sequence(5, 4, 1).connectivity;
-  c.triangles.push_back({0, 1, 20});        // a fin on the edge 0-1
-  c.triangles.push_back(c.triangles[2]);    // a duplicate
-  c.triangles.push_back({3, 3, 9});         // degenerate
-  c.vertex_count = 22;                      // 21 is isolated
+  c.triangles.push_back({0, 1, 20});      // a fin on the edge 0-1
+  c.triangles.push_back(c.triangles[2]);  // a duplicate
+  c.triangles.push_back({3, 3, 9});       // degenerate
+  c.vertex_count = 22;                    // 21 is isolated
   std::mt19937 rng(5);
   std::vector<uint32_t> relabel(c.vertex_count);
   std::iota(relabel.begin(), relabel.end(), 0u);
@@ -545,8 +543,7 @@ TEST(ToumaGotsmanCorrupt, EveryTruncationIsAnErrorAndAnExtraByteToo) {
     for (size_t cut = 0; cut < enc->bytes.size(); ++cut) {
       auto bad = decode(std::span(enc->bytes).first(cut), c.vertex_count);
       ASSERT_FALSE(bad.ok()) << "cut at " << cut << " of " << enc->bytes.size();
-      EXPECT_TRUE(bad.status().code() == StatusCode::kTruncated ||
-                  bad.status().code() == StatusCode::kCorrupt)
+      EXPECT_TRUE(bad.status().code() == StatusCode::kTruncated || bad.status().code() == StatusCode::kCorrupt)
           << bad.status().message();
     }
     std::vector<uint8_t> longer = enc->bytes;
@@ -590,8 +587,8 @@ TEST(ToumaGotsmanCorrupt, RandomBytesNeverCrash) {
 }
 
 TEST(ToumaGotsmanCorrupt, HeaderCountsAreCheckedBeforeAnythingIsSized) {
-  auto header = [](uint64_t flags, uint64_t vertices, uint64_t faces, uint64_t extra,
-                   uint64_t symbol_bytes, size_t payload) {
+  auto header = [](uint64_t flags, uint64_t vertices, uint64_t faces, uint64_t extra, uint64_t symbol_bytes,
+                   size_t payload) {
     std::vector<uint8_t> b{static_cast<uint8_t>(Method::kToumaGotsman)};
     for (uint64_t v : {flags, vertices, faces, extra, symbol_bytes}) {
       while (v >= 0x80) {
@@ -653,10 +650,9 @@ Connectivity golden_grid() {
 TEST(ToumaGotsmanGolden, Version1StreamsDecodeAndReencodeIdentically) {
   const std::vector<uint8_t> tetra_bytes{0x01, 0x04, 0x04, 0x04, 0x00, 0x07, 0x00, 0xfa, 0x9a, 0x8a,
                                          0x72, 0x46, 0x9d, 0x00, 0x42, 0x27, 0x0f, 0xff, 0x00};
-  const std::vector<uint8_t> grid_bytes{0x01, 0x07, 0x11, 0x1a, 0x01, 0x11, 0x00, 0x9c, 0x65, 0xc2,
-                                        0xa4, 0x7e, 0x4e, 0x48, 0xef, 0x45, 0xd3, 0x8c, 0x5a, 0x5f,
-                                        0x02, 0xdd, 0xac, 0x00, 0x91, 0x63, 0x2d, 0xa8, 0x62, 0x31,
-                                        0xc0, 0x34, 0x90};
+  const std::vector<uint8_t> grid_bytes{0x01, 0x07, 0x11, 0x1a, 0x01, 0x11, 0x00, 0x9c, 0x65, 0xc2, 0xa4,
+                                        0x7e, 0x4e, 0x48, 0xef, 0x45, 0xd3, 0x8c, 0x5a, 0x5f, 0x02, 0xdd,
+                                        0xac, 0x00, 0x91, 0x63, 0x2d, 0xa8, 0x62, 0x31, 0xc0, 0x34, 0x90};
   const std::pair<Connectivity, std::vector<uint8_t>> cases[] = {{make_tetrahedron(), tetra_bytes},
                                                                  {golden_grid(), grid_bytes}};
   for (const auto& [mesh, bytes] : cases) {

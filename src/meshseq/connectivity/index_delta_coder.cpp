@@ -30,8 +30,7 @@ StatusOr<Connectivity> decode_index_delta(std::span<const uint8_t> payload, uint
   uint64_t count = 0;
   if (!r.read_varint(&count)) return Truncated("connectivity: triangle count truncated");
   if (count > limits.max_triangles) {
-    return LimitExceeded("connectivity: {} triangles exceed the decoder limit of {}", count,
-                         limits.max_triangles);
+    return LimitExceeded("connectivity: {} triangles exceed the decoder limit of {}", count, limits.max_triangles);
   }
   // Each triangle costs at least 3 zero flags; an adaptive coder can push
   // that near 0.001 bit each, so the byte count only bounds it loosely: 8192
@@ -51,8 +50,7 @@ StatusOr<Connectivity> decode_index_delta(std::span<const uint8_t> payload, uint
       if (!models[k].decode(dec, &delta)) return Corrupt("connectivity: face {} corrupt", f + 1);
       const int64_t v = previous + delta;
       if (v < 0 || v >= vertex_count) {
-        return Corrupt("connectivity: face {} references vertex {} of {}", f + 1, v + 1,
-                       vertex_count);
+        return Corrupt("connectivity: face {} references vertex {} of {}", f + 1, v + 1, vertex_count);
       }
       c.triangles[f][k] = static_cast<uint32_t>(v);
       previous = v;

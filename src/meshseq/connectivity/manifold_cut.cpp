@@ -74,8 +74,7 @@ StatusOr<ClosedManifold> cut_into_closed_manifold(const Connectivity& c) {
   // Dummy faces never outnumber the corners of real faces, so 4 x 3 x F
   // corners must fit 32 bits (minus the invalid value).
   if (c.triangles.size() > (1u << 28)) {
-    return LimitExceeded("connectivity: {} triangles exceed the coder's limit of {}",
-                           c.triangles.size(), 1u << 28);
+    return LimitExceeded("connectivity: {} triangles exceed the coder's limit of {}", c.triangles.size(), 1u << 28);
   }
   ClosedManifold m;
   const std::vector<uint32_t> kept = keep_proper_faces(c, &m.extra_faces);
@@ -109,8 +108,7 @@ StatusOr<ClosedManifold> cut_into_closed_manifold(const Connectivity& c) {
   constexpr uint32_t kNone = 0xFFFFFFFFu;
   // Per larger vertex: the low vertex whose row set it, the edge's uses, and
   // one corner running low -> high (up) and one high -> low (down).
-  std::vector<uint32_t> stamp(c.vertex_count, kNone), uses(c.vertex_count), up(c.vertex_count),
-      down(c.vertex_count);
+  std::vector<uint32_t> stamp(c.vertex_count, kNone), uses(c.vertex_count), up(c.vertex_count), down(c.vertex_count);
 
   m.table.reserve_faces(faces + corners);
   for (size_t f = 0; f < faces; ++f) {

@@ -41,9 +41,9 @@ struct ClosedManifold {
   std::vector<uint32_t> extra_faces;
 
   // Statistics (for reports and tests).
-  size_t dummy_vertices = 0;    // = boundary loops
-  size_t copied_vertices = 0;   // manifold vertices beyond the first fan of an input vertex
-  size_t cut_half_edges = 0;    // half-edges left unglued by step 2 among those with a twin
+  size_t dummy_vertices = 0;   // = boundary loops
+  size_t copied_vertices = 0;  // manifold vertices beyond the first fan of an input vertex
+  size_t cut_half_edges = 0;   // half-edges left unglued by step 2 among those with a twin
   size_t boundary_half_edges = 0;
 };
 

@@ -96,7 +96,7 @@ struct EarlierNeighbours {
 inline int which_context(size_t candidates) { return candidates <= 1 ? 0 : candidates <= 4 ? 1 : 2; }
 
 struct Models {
-  entropy::BitModel hit[4];  // by the number of earlier neighbours, up to 3
+  entropy::BitModel hit[4];        // by the number of earlier neighbours, up to 3
   entropy::TreeModel<4> which[3];  // by the number of candidates: 1, 2-4, more
   entropy::SIntModel distance[2];  // without / with earlier neighbours
 };
@@ -159,8 +159,7 @@ class PermutationState {
 
 }  // namespace
 
-std::vector<uint8_t> encode_permutation(std::span<const uint32_t> decoded_to_input,
-                                        const Connectivity& decoded) {
+std::vector<uint8_t> encode_permutation(std::span<const uint32_t> decoded_to_input, const Connectivity& decoded) {
   entropy::RangeEncoder enc;
   Models m;
   PermutationState state(decoded);
@@ -185,13 +184,12 @@ std::vector<uint8_t> encode_permutation(std::span<const uint32_t> decoded_to_inp
   return enc.finish();
 }
 
-StatusOr<std::vector<uint32_t>> decode_permutation(std::span<const uint8_t> bytes,
-                                                   const Connectivity& decoded) {
+StatusOr<std::vector<uint32_t>> decode_permutation(std::span<const uint8_t> bytes, const Connectivity& decoded) {
   // Each vertex costs at least one decision (~4.4e-5 bit at the coder's
   // probability floor): more than 2^18 per byte cannot be a real stream.
   if (decoded.vertex_count > (uint64_t{bytes.size()} + 1) << 18) {
-    return Corrupt("connectivity: a permutation of {} vertices cannot fit in {} bytes",
-                   decoded.vertex_count, bytes.size());
+    return Corrupt("connectivity: a permutation of {} vertices cannot fit in {} bytes", decoded.vertex_count,
+                   bytes.size());
   }
   entropy::RangeDecoder dec(bytes);
   Models m;

@@ -27,9 +27,9 @@ struct TgStats {
   size_t isolated_vertices = 0;
   size_t extra_faces = 0;
   size_t cut_half_edges = 0;
-  uint64_t walk_steps = 0;      // list walks of splits and merges (see ActiveLists)
-  size_t header_bytes = 0;      // method byte and header fields
-  size_t symbol_bytes = 0;      // the range-coded traversal
+  uint64_t walk_steps = 0;  // list walks of splits and merges (see ActiveLists)
+  size_t header_bytes = 0;  // method byte and header fields
+  size_t symbol_bytes = 0;  // the range-coded traversal
   size_t permutation_bytes = 0;
 };
 
@@ -37,8 +37,7 @@ struct TgStats {
 // when the mesh is too large for 32-bit corners or its traversal would walk
 // the active lists beyond the budget the decoder allows (see
 // ActiveLists::set_walk_budget); encode() then falls back to kIndexDelta.
-StatusOr<Encoded> encode_touma_gotsman(const Connectivity& c, bool keep_vertex_order,
-                                       TgStats* stats = nullptr);
+StatusOr<Encoded> encode_touma_gotsman(const Connectivity& c, bool keep_vertex_order, TgStats* stats = nullptr);
 
 // `payload` excludes the method byte.
 StatusOr<Decoded> decode_touma_gotsman(std::span<const uint8_t> payload, uint32_t vertex_count,

@@ -70,9 +70,8 @@ inline bool decode_dummy_valence(entropy::RangeDecoder& dec, Models& m, uint32_t
 // A split target is 2..size-1 elements forward of the focus, a merge target
 // 0..size-1 forward of its list's focus; both are sent as a direction and a
 // distance, so the decoder's walk is never longer than half the list.
-inline void encode_offset(entropy::RangeEncoder& enc, entropy::BitModel& backward,
-                          entropy::UIntModel& distance, uint32_t offset, uint32_t size,
-                          uint32_t min_offset) {
+inline void encode_offset(entropy::RangeEncoder& enc, entropy::BitModel& backward, entropy::UIntModel& distance,
+                          uint32_t offset, uint32_t size, uint32_t min_offset) {
   const uint32_t back = size - offset;  // >= 1
   if (back < offset) {
     enc.encode(backward, 1);
@@ -83,9 +82,8 @@ inline void encode_offset(entropy::RangeEncoder& enc, entropy::BitModel& backwar
   }
 }
 // False when the offset is outside min_offset..size-1.
-inline bool decode_offset(entropy::RangeDecoder& dec, entropy::BitModel& backward,
-                          entropy::UIntModel& distance, uint32_t size, uint32_t min_offset,
-                          uint32_t* offset) {
+inline bool decode_offset(entropy::RangeDecoder& dec, entropy::BitModel& backward, entropy::UIntModel& distance,
+                          uint32_t size, uint32_t min_offset, uint32_t* offset) {
   const int back = dec.decode(backward);
   uint32_t d = 0;
   if (!distance.decode(dec, &d)) return false;

@@ -13,8 +13,7 @@ ElementIndex ActiveLists::new_element(uint32_t vertex, uint32_t free) {
   return e;
 }
 
-ElementIndex ActiveLists::start(uint32_t v0, uint32_t free0, uint32_t v1, uint32_t free1,
-                                uint32_t v2, uint32_t free2) {
+ElementIndex ActiveLists::start(uint32_t v0, uint32_t free0, uint32_t v1, uint32_t free1, uint32_t v2, uint32_t free2) {
   const ElementIndex e0 = new_element(v0, free0);
   const ElementIndex e1 = new_element(v1, free1);
   const ElementIndex e2 = new_element(v2, free2);
@@ -152,8 +151,7 @@ ElementIndex ActiveLists::cut_at(ElementIndex a, ElementIndex x, uint32_t free_f
   return x2;
 }
 
-bool ActiveLists::split(uint32_t offset, uint32_t free_first, ConqueredFace* face,
-                        ElementIndex* second) {
+bool ActiveLists::split(uint32_t offset, uint32_t free_first, ConqueredFace* face, ElementIndex* second) {
   if (offset < 2 || offset >= size_ || !charge(std::min(offset, size_ - offset))) return false;
   const ElementIndex a = focus_, b = next_[a];
   const ElementIndex x = locate(a, offset, size_);

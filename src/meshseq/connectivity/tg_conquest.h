@@ -53,8 +53,7 @@ class ActiveLists {
 
   // Starts a component with the face (v0, v1, v2): the list v0 -> v1 -> v2,
   // focus v0. Returns the element of v0 (v1, v2 follow it).
-  ElementIndex start(uint32_t v0, uint32_t free0, uint32_t v1, uint32_t free1, uint32_t v2,
-                     uint32_t free2);
+  ElementIndex start(uint32_t v0, uint32_t free0, uint32_t v1, uint32_t free1, uint32_t v2, uint32_t free2);
   // True while the component has an unfinished list.
   bool active() const { return focus_.valid(); }
   Step step() const;
@@ -103,8 +102,7 @@ class ActiveLists {
   // x's free edges that stay with the element after the focus (a -> x).
   bool add(uint32_t vertex, uint32_t free, ConqueredFace* face);
   bool split(uint32_t offset, uint32_t free_first, ConqueredFace* face, ElementIndex* second);
-  bool merge(size_t from_top, uint32_t offset, uint32_t free_first, ConqueredFace* face,
-             ElementIndex* second);
+  bool merge(size_t from_top, uint32_t offset, uint32_t free_first, ConqueredFace* face, ElementIndex* second);
 
  private:
   struct List {

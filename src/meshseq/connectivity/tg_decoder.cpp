@@ -34,8 +34,8 @@ Status read_header(ByteReader& r, const DecodeLimits& limits, Header* h) {
   }
   // Dummy faces are at most as many as the corners of real faces.
   if (h->faces > 4 * uint64_t{limits.max_triangles} || h->extra_faces > limits.max_triangles) {
-    return LimitExceeded("connectivity: {} + {} faces exceed the decoder limit of {} triangles",
-                         h->faces, h->extra_faces, limits.max_triangles);
+    return LimitExceeded("connectivity: {} + {} faces exceed the decoder limit of {} triangles", h->faces,
+                         h->extra_faces, limits.max_triangles);
   }
   if (h->symbol_bytes > r.remaining()) {
     return Truncated("connectivity: symbol stream of {} bytes, {} left", h->symbol_bytes, r.remaining());
@@ -43,12 +43,10 @@ Status read_header(ByteReader& r, const DecodeLimits& limits, Header* h) {
   // A closed manifold has an even face count, at most 3/2 vertices per face
   // and none without faces.
   if (h->faces % 2 != 0 || h->vertices > h->faces + h->faces / 2 || (h->faces > 0 && h->vertices < 3)) {
-    return Corrupt("connectivity: {} vertices and {} faces cannot form a closed manifold",
-                   h->vertices, h->faces);
+    return Corrupt("connectivity: {} vertices and {} faces cannot form a closed manifold", h->vertices, h->faces);
   }
   if (h->faces + h->extra_faces > (h->symbol_bytes + 1) * tg::kMaxFacesPerByte) {
-    return Corrupt("connectivity: {} faces cannot fit in {} bytes", h->faces + h->extra_faces,
-                   h->symbol_bytes);
+    return Corrupt("connectivity: {} faces cannot fit in {} bytes", h->faces + h->extra_faces, h->symbol_bytes);
   }
   if (!(h->flags & tg::kHasPermutation) && r.remaining() != h->symbol_bytes) {
     return Corrupt("connectivity: {} trailing bytes", r.remaining() - h->symbol_bytes);
@@ -58,8 +56,7 @@ Status read_header(ByteReader& r, const DecodeLimits& limits, Header* h) {
 
 class TgDecoder {
  public:
-  TgDecoder(const Header& h, std::span<const uint8_t> symbols, uint32_t vertex_count,
-            const DecodeLimits& limits)
+  TgDecoder(const Header& h, std::span<const uint8_t> symbols, uint32_t vertex_count, const DecodeLimits& limits)
       : h_(h), dec_(symbols), vertex_count_(vertex_count), limits_(limits) {
     lists_.set_walk_budget(h.faces);
     // Sized from checked counts, and never beyond what the bytes can carry
@@ -87,12 +84,11 @@ class TgDecoder {
   Status read_extra_faces();
   bool is_dummy(ElementIndex e) const { return output_of_order_[lists_.vertex(e)] == kDummy; }
   Status over_budget() const {
-    return LimitExceeded("connectivity: split and merge walks exceed {} steps per face at face {}",
-                         kWalkStepsPerFace, faces_done_);
+    return LimitExceeded("connectivity: split and merge walks exceed {} steps per face at face {}", kWalkStepsPerFace,
+                         faces_done_);
   }
   Status where(std::string_view what) const {
-    return Corrupt("connectivity: {} at face {} (symbol byte {})", what, faces_done_,
-                   dec_.position());
+    return Corrupt("connectivity: {} at face {} (symbol byte {})", what, faces_done_, dec_.position());
   }
 
   const Header& h_;
@@ -122,8 +118,7 @@ tg::ValenceNeighbourhood TgDecoder::neighbourhood() const {
   return h;
 }
 
-Status TgDecoder::read_vertex(bool may_be_dummy, const tg::ValenceNeighbourhood& hood,
-                              uint32_t* order) {
+Status TgDecoder::read_vertex(bool may_be_dummy, const tg::ValenceNeighbourhood& hood, uint32_t* order) {
   if (output_of_order_.size() >= h_.vertices) return where("more vertices than the header's");
   bool dummy = false;
   if (may_be_dummy && dummies_left_ > 0) {
@@ -131,8 +126,8 @@ Status TgDecoder::read_vertex(bool may_be_dummy, const tg::ValenceNeighbourhood&
     dummies_left_ -= dummy;
   }
   uint32_t valence = 0;
-  const bool ok = dummy ? tg::decode_dummy_valence(dec_, models_, &valence)
-                        : models_.valence.decode(dec_, hood, &valence);
+  const bool ok =
+      dummy ? tg::decode_dummy_valence(dec_, models_, &valence) : models_.valence.decode(dec_, hood, &valence);
   return add_vertex(ok, dummy, valence, order);
 }
 
@@ -167,8 +162,7 @@ Status TgDecoder::emit(const ConqueredFace& f) {
   const uint32_t b = output_of_order_[lists_.vertex(f.b)];
   if (a == kDummy || x == kDummy || b == kDummy) return {};
   if (faces_.size() + h_.extra_faces >= limits_.max_triangles) {
-    return LimitExceeded("connectivity: more than the decoder limit of {} triangles",
-                         limits_.max_triangles);
+    return LimitExceeded("connectivity: more than the decoder limit of {} triangles", limits_.max_triangles);
   }
   faces_.push_back({a, x, b});
   return {};
@@ -185,20 +179,16 @@ Status TgDecoder::choice(ConqueredFace* face) {
   ElementIndex second;
   uint32_t offset = 0, free_first = 0;
   if (dec_.decode(models_.choice_is_split)) {
-    if (!tg::decode_offset(dec_, models_.split_backward, models_.split_distance, lists_.size(), 2,
-                           &offset) ||
-        !models_.split_free.decode(dec_, &free_first) ||
-        !lists_.split(offset, free_first, face, &second)) {
+    if (!tg::decode_offset(dec_, models_.split_backward, models_.split_distance, lists_.size(), 2, &offset) ||
+        !models_.split_free.decode(dec_, &free_first) || !lists_.split(offset, free_first, face, &second)) {
       return lists_.over_budget() ? over_budget() : where("bad split");
     }
     return {};
   }
   uint32_t list = 0;
   if (!models_.merge_list.decode(dec_, &list) || list >= lists_.stack_depth() ||
-      !tg::decode_offset(dec_, models_.merge_backward, models_.merge_distance,
-                         lists_.stack_size(list), 0, &offset) ||
-      !models_.merge_free.decode(dec_, &free_first) ||
-      !lists_.merge(list, offset, free_first, face, &second)) {
+      !tg::decode_offset(dec_, models_.merge_backward, models_.merge_distance, lists_.stack_size(list), 0, &offset) ||
+      !models_.merge_free.decode(dec_, &free_first) || !lists_.merge(list, offset, free_first, face, &second)) {
     return lists_.over_budget() ? over_budget() : where("bad merge");
   }
   return {};
@@ -222,12 +212,10 @@ Status TgDecoder::conquer_component() {
   } else {
     MESHSEQ_RETURN_IF_ERROR(read_vertex(false, {}, &o[0]));
   }
+  MESHSEQ_RETURN_IF_ERROR(read_vertex(false, tg::start_neighbourhood(valence_of_order_[o[0]], 6, d0), &o[1]));
   MESHSEQ_RETURN_IF_ERROR(
-      read_vertex(false, tg::start_neighbourhood(valence_of_order_[o[0]], 6, d0), &o[1]));
-  MESHSEQ_RETURN_IF_ERROR(read_vertex(
-      false, tg::start_neighbourhood(valence_of_order_[o[1]], valence_of_order_[o[0]], d0), &o[2]));
-  const ElementIndex e0 =
-      lists_.start(o[0], free_of(o[0]), o[1], free_of(o[1]), o[2], free_of(o[2]));
+      read_vertex(false, tg::start_neighbourhood(valence_of_order_[o[1]], valence_of_order_[o[0]], d0), &o[2]));
+  const ElementIndex e0 = lists_.start(o[0], free_of(o[0]), o[1], free_of(o[1]), o[2], free_of(o[2]));
   MESHSEQ_RETURN_IF_ERROR(emit({e0, lists_.next_of(e0), lists_.next_of(lists_.next_of(e0))}));
   while (lists_.active()) {
     if (faces_done_ >= h_.faces) return where("more faces than the header's");
@@ -269,8 +257,7 @@ Status TgDecoder::read_extra_faces() {
     }
     if (dec_.overrun()) return Truncated("connectivity: symbol stream truncated in extra face {}", f);
     if (faces_.size() >= limits_.max_triangles) {
-      return LimitExceeded("connectivity: more than the decoder limit of {} triangles",
-                           limits_.max_triangles);
+      return LimitExceeded("connectivity: more than the decoder limit of {} triangles", limits_.max_triangles);
     }
     faces_.push_back(t);
   }
@@ -283,8 +270,7 @@ Status TgDecoder::run() {
     MESHSEQ_RETURN_IF_ERROR(conquer_component());
   }
   if (output_of_order_.size() != h_.vertices) {
-    return Corrupt("connectivity: {} vertices decoded, the header says {}", output_of_order_.size(),
-                   h_.vertices);
+    return Corrupt("connectivity: {} vertices decoded, the header says {}", output_of_order_.size(), h_.vertices);
   }
   MESHSEQ_RETURN_IF_ERROR(read_extra_faces());
   if (dec_.overrun()) return Truncated("connectivity: symbol stream truncated");
@@ -309,8 +295,7 @@ StatusOr<Decoded> decode_touma_gotsman(std::span<const uint8_t> payload, uint32_
   out.connectivity.triangles = decoder.take_faces();
   if (h.flags & tg::kHasPermutation) {
     out.permutation_bytes = r.remaining();
-    MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint32_t> input_of_output,
-                             decode_permutation(r.rest(), out.connectivity));
+    MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint32_t> input_of_output, decode_permutation(r.rest(), out.connectivity));
     for (Triangle& t : out.connectivity.triangles) {
       for (uint32_t& v : t) v = input_of_output[v];
     }

@@ -81,7 +81,7 @@ class TgEncoder {
   std::vector<uint32_t> output_of_input_;
   std::vector<uint32_t> input_of_output_;
   std::vector<Triangle> decoded_faces_;  // exactly what the decoder will output
-  uint32_t dummies_left_ = 0;  // in the current component
+  uint32_t dummies_left_ = 0;            // in the current component
   std::vector<uint32_t> component_of_face_;
   std::vector<uint32_t> component_dummies_;
   std::vector<CornerIndex> component_start_;
@@ -184,8 +184,7 @@ uint32_t TgEncoder::offset_in_current(ElementIndex e) {
 }
 
 Status TgEncoder::over_budget() const {
-  return LimitExceeded("connectivity: split and merge walks exceed {} steps per face",
-                       kWalkStepsPerFace);
+  return LimitExceeded("connectivity: split and merge walks exceed {} steps per face", kWalkStepsPerFace);
 }
 
 Status TgEncoder::choice(ElementIndex a, CornerIndex c, ConqueredFace* face) {
@@ -231,8 +230,7 @@ Status TgEncoder::choice(ElementIndex a, CornerIndex c, ConqueredFace* face) {
     if (off == kUnset) return Internal("connectivity: element of vertex {} on no list", x.value());
     --list;
     models_.merge_list.encode(rc_, static_cast<uint32_t>(list));
-    tg::encode_offset(rc_, models_.merge_backward, models_.merge_distance, off,
-                      lists_.stack_size(list), 0);
+    tg::encode_offset(rc_, models_.merge_backward, models_.merge_distance, off, lists_.stack_size(list), 0);
     models_.merge_free.encode(rc_, free_first);
     if (!lists_.merge(list, off, free_first, face, &second)) {
       return lists_.over_budget() ? over_budget() : Internal("connectivity: merge refused");
@@ -300,8 +298,8 @@ Status TgEncoder::conquer_component(CornerIndex start, uint32_t dummies) {
   }
   visit(v1, false, tg::start_neighbourhood(m_.valence[v0], 6, d0));
   visit(v2, false, tg::start_neighbourhood(m_.valence[v1], m_.valence[v0], d0));
-  const ElementIndex e0 = lists_.start(order_[v0], m_.valence[v0] - 2, order_[v1],
-                                       m_.valence[v1] - 2, order_[v2], m_.valence[v2] - 2);
+  const ElementIndex e0 =
+      lists_.start(order_[v0], m_.valence[v0] - 2, order_[v1], m_.valence[v1] - 2, order_[v2], m_.valence[v2] - 2);
   const ElementIndex e1 = lists_.next_of(e0), e2 = lists_.next_of(e1);
   conquered_[f] = 1;
   emit({e0, e1, e2});

@@ -31,10 +31,9 @@ namespace logistic {
 
 // 4096 / (1 + exp(-(i - 16) / 2)) for i = 0..32: the logistic function
 // sampled every 128 units of the stretch domain (8 fractional bits).
-inline constexpr int kSquashPoints[33] = {1,    2,    4,    6,    10,   17,   27,   45,   74,
-                                          120,  194,  311,  488,  747,  1102, 1546, 2048, 2550,
-                                          2994, 3349, 3608, 3785, 3902, 3976, 4022, 4051, 4069,
-                                          4079, 4086, 4090, 4092, 4094, 4095};
+inline constexpr int kSquashPoints[33] = {1,    2,    4,    6,    10,   17,   27,   45,   74,   120,  194,
+                                          311,  488,  747,  1102, 1546, 2048, 2550, 2994, 3349, 3608, 3785,
+                                          3902, 3976, 4022, 4051, 4069, 4079, 4086, 4090, 4092, 4094, 4095};
 
 // Probability (12 bits) of a log-odds d (8 fractional bits), interpolated.
 constexpr int squash(int d) {
@@ -60,8 +59,7 @@ inline constexpr std::array<int16_t, 4096> kStretch = make_stretch_table();
 
 // Probability of a 1 (12 bits, 1..4095) held by a BitModel.
 inline int p1_of(const entropy::BitModel& m) {
-  return std::clamp(static_cast<int>((entropy::kProbOne - m.p0) >> (entropy::kProbBits - 12)), 1,
-                    4095);
+  return std::clamp(static_cast<int>((entropy::kProbOne - m.p0) >> (entropy::kProbBits - 12)), 1, 4095);
 }
 
 // Mixes N stretched predictions plus a bias into one probability.
@@ -84,14 +82,15 @@ class Mixer {
   void update(int bit) {
     const int err = (bit << 12) - p1_;
     // Clamped so that no stream, however corrupt, can overflow them.
-    for (int i = 0; i < N; ++i) weights_[i] = std::clamp(weights_[i] + ((inputs_[i] * err) >> 9), -kMaxWeight, kMaxWeight);
+    for (int i = 0; i < N; ++i)
+      weights_[i] = std::clamp(weights_[i] + ((inputs_[i] * err) >> 9), -kMaxWeight, kMaxWeight);
     weights_[N] = std::clamp(weights_[N] + ((kBiasInput * err) >> 9), -kMaxWeight, kMaxWeight);
   }
 
  private:
   static constexpr int32_t kInitialWeight = 19661;  // 0.3 in 16.16
   static constexpr int32_t kMaxWeight = 1 << 24;
-  static constexpr int kBiasInput = 77;             // 0.3 in the stretch domain
+  static constexpr int kBiasInput = 77;  // 0.3 in the stretch domain
   std::array<int32_t, N + 1> weights_;
   std::array<int, N> inputs_{};
   int p1_ = 2048;

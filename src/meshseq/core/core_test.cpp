@@ -107,7 +107,6 @@ TEST(InputFile, ReportsTruncationWithOffset) {
   EXPECT_EQ(InputFile::open(dir.file("missing")).status().code(), StatusCode::kIoError);
 }
 
-
 // copy_frames reads and writes on two threads, or writes a source's blocks
 // as they come: frames arrive in order and complete, and a failure on either
 // side stops both and is returned.
@@ -134,7 +133,8 @@ class CountingSource final : public FrameSource {
     const uint32_t n = std::min(block_, info_.frame_count - *first);
     buffer_.assign(size_t{n} * info_.floats_per_frame(), -1.0f);  // what a stale block would show
     for (uint32_t k = 0; k < n; ++k) {
-      MESHSEQ_RETURN_IF_ERROR(read_frame(*first + k, std::span<float>(buffer_).subspan(k * info_.floats_per_frame(), info_.floats_per_frame())));
+      MESHSEQ_RETURN_IF_ERROR(read_frame(
+          *first + k, std::span<float>(buffer_).subspan(k * info_.floats_per_frame(), info_.floats_per_frame())));
     }
     ++blocks_read;
     return std::span<const float>(buffer_);

@@ -13,8 +13,7 @@ namespace meshseq {
 
 Status MemoryByteSource::read_at(uint64_t offset, std::span<uint8_t> dst) const {
   if (offset > bytes_.size() || dst.size() > bytes_.size() - offset) {
-    return Truncated("{}: truncated: need {} bytes at offset {}, have {}", name_, dst.size(), offset,
-                     bytes_.size());
+    return Truncated("{}: truncated: need {} bytes at offset {}, have {}", name_, dst.size(), offset, bytes_.size());
   }
   if (!dst.empty()) std::memcpy(dst.data(), bytes_.data() + offset, dst.size());
   return {};
@@ -52,20 +51,17 @@ StatusOr<InputFile> InputFile::open(const std::string& path) {
 
 Status InputFile::read_at(uint64_t offset, std::span<uint8_t> dst) const {
   if (offset > size_ || dst.size() > size_ - offset) {
-    return Truncated("{}: truncated: need {} bytes at offset {}, file has {}", path_, dst.size(),
-                     offset, size_);
+    return Truncated("{}: truncated: need {} bytes at offset {}, file has {}", path_, dst.size(), offset, size_);
   }
   size_t done = 0;
   while (done < dst.size()) {
-    ssize_t n = ::pread(fd_, dst.data() + done, dst.size() - done,
-                        static_cast<off_t>(offset + done));
+    ssize_t n = ::pread(fd_, dst.data() + done, dst.size() - done, static_cast<off_t>(offset + done));
     if (n < 0) {
       if (errno == EINTR) continue;
       return IoError("{}: read error at offset {}: {}", path_, offset + done, std::strerror(errno));
     }
     if (n == 0) {
-      return Truncated("{}: truncated: file ended at offset {} (it shrank while reading)", path_,
-                       offset + done);
+      return Truncated("{}: truncated: file ended at offset {} (it shrank while reading)", path_, offset + done);
     }
     done += static_cast<size_t>(n);
   }
@@ -75,8 +71,7 @@ Status InputFile::read_at(uint64_t offset, std::span<uint8_t> dst) const {
 StatusOr<std::vector<uint8_t>> read_file(const std::string& path, uint64_t max_bytes) {
   MESHSEQ_ASSIGN_OR_RETURN(InputFile f, InputFile::open(path));
   if (f.size() > max_bytes) {
-    return LimitExceeded("{}: file of {} bytes is larger than the limit of {}", path, f.size(),
-                         max_bytes);
+    return LimitExceeded("{}: file of {} bytes is larger than the limit of {}", path, f.size(), max_bytes);
   }
   return no_throw(path, [&]() -> StatusOr<std::vector<uint8_t>> {
     std::vector<uint8_t> bytes(static_cast<size_t>(f.size()));

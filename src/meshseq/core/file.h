@@ -29,8 +29,7 @@ class ByteSource {
 
 class MemoryByteSource final : public ByteSource {
  public:
-  MemoryByteSource(std::span<const uint8_t> bytes, std::string name)
-      : bytes_(bytes), name_(std::move(name)) {}
+  MemoryByteSource(std::span<const uint8_t> bytes, std::string name) : bytes_(bytes), name_(std::move(name)) {}
   uint64_t size() const override { return bytes_.size(); }
   Status read_at(uint64_t offset, std::span<uint8_t> dst) const override;
   const std::string& name() const override { return name_; }
@@ -63,8 +62,7 @@ class InputFile final : public ByteSource {
 };
 
 // Whole-file read, refusing files larger than max_bytes.
-StatusOr<std::vector<uint8_t>> read_file(const std::string& path,
-                                         uint64_t max_bytes = uint64_t{1} << 34);
+StatusOr<std::vector<uint8_t>> read_file(const std::string& path, uint64_t max_bytes = uint64_t{1} << 34);
 
 bool path_exists(const std::string& path);
 

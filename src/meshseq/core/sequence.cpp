@@ -16,8 +16,8 @@ Status validate_connectivity(const Connectivity& c) {
   for (size_t f = 0; f < c.triangles.size(); ++f) {
     for (uint32_t v : c.triangles[f]) {
       if (v >= c.vertex_count) {
-        return Corrupt("face {} references vertex {} but there are {} vertices", f + 1,
-                       static_cast<uint64_t>(v) + 1, c.vertex_count);
+        return Corrupt("face {} references vertex {} but there are {} vertices", f + 1, static_cast<uint64_t>(v) + 1,
+                       c.vertex_count);
       }
     }
   }
@@ -54,9 +54,7 @@ class MemorySource final : public FrameSource {
  public:
   explicit MemorySource(const Sequence& s) : s_(s) {}
   const SequenceInfo& info() const override { return s_.info; }
-  const Connectivity* connectivity() const override {
-    return s_.has_connectivity ? &s_.connectivity : nullptr;
-  }
+  const Connectivity* connectivity() const override { return s_.has_connectivity ? &s_.connectivity : nullptr; }
   Status read_frame(uint32_t index, std::span<float> xyz) override {
     if (index >= s_.info.frame_count || xyz.size() != s_.info.floats_per_frame()) {
       return InvalidArgument("frame {} of {} requested", index, s_.info.frame_count);

@@ -7,14 +7,14 @@
 // context prepend it with Status::context().
 #pragma once
 
+#include <fmt/format.h>
+
 #include <cassert>
 #include <new>
-#include <stdexcept>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
-
-#include <fmt/format.h>
 
 namespace meshseq {
 
@@ -65,9 +65,9 @@ template <typename... Args>
 Status make_status(StatusCode code, fmt::format_string<Args...> f, Args&&... args) {
   return Status(code, fmt::format(f, std::forward<Args>(args)...));
 }
-#define MESHSEQ_DEFINE_STATUS_MAKER(Name, Code)                               \
-  template <typename... Args>                                                 \
-  Status Name(fmt::format_string<Args...> f, Args&&... args) {                \
+#define MESHSEQ_DEFINE_STATUS_MAKER(Name, Code)                                   \
+  template <typename... Args>                                                     \
+  Status Name(fmt::format_string<Args...> f, Args&&... args) {                    \
     return Status(StatusCode::Code, fmt::format(f, std::forward<Args>(args)...)); \
   }
 MESHSEQ_DEFINE_STATUS_MAKER(InvalidArgument, kInvalidArgument)
@@ -82,7 +82,7 @@ MESHSEQ_DEFINE_STATUS_MAKER(Internal, kInternal)
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT
     assert(!status_.ok());
     if (status_.ok()) status_ = Status(StatusCode::kInternal, "StatusOr built from an ok Status");
@@ -92,9 +92,18 @@ class [[nodiscard]] StatusOr {
   const Status& status() const { return status_; }
   Status take_status() && { return std::move(status_); }
 
-  T& value() & { assert(ok()); return *value_; }
-  const T& value() const& { assert(ok()); return *value_; }
-  T&& value() && { assert(ok()); return std::move(*value_); }
+  T& value() & {
+    assert(ok());
+    return *value_;
+  }
+  const T& value() const& {
+    assert(ok());
+    return *value_;
+  }
+  T&& value() && {
+    assert(ok());
+    return std::move(*value_);
+  }
   T* operator->() { return &value(); }
   const T* operator->() const { return &value(); }
   T& operator*() & { return value(); }
@@ -128,10 +137,10 @@ auto no_throw(std::string_view what, F&& body) -> decltype(body()) {
 #define MESHSEQ_CONCAT(a, b) MESHSEQ_CONCAT_INNER(a, b)
 
 // Returns from the enclosing function if `expr` (a Status) is not ok.
-#define MESHSEQ_RETURN_IF_ERROR(expr)                   \
-  do {                                                  \
-    ::meshseq::Status meshseq_status_ = (expr);         \
-    if (!meshseq_status_.ok()) return meshseq_status_;  \
+#define MESHSEQ_RETURN_IF_ERROR(expr)                  \
+  do {                                                 \
+    ::meshseq::Status meshseq_status_ = (expr);        \
+    if (!meshseq_status_.ok()) return meshseq_status_; \
   } while (0)
 
 // MESHSEQ_ASSIGN_OR_RETURN(auto x, f()); declares/assigns x from a StatusOr.

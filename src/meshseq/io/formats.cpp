@@ -46,8 +46,7 @@ double frame_rate_from_times(std::span<const float> times) {
   return std::fabs(fps - rounded) < 1e-3 ? rounded : fps;
 }
 
-Status read_floats_at(const InputFile& file, uint64_t offset, std::span<float> out,
-                      std::endian order) {
+Status read_floats_at(const InputFile& file, uint64_t offset, std::span<float> out, std::endian order) {
   std::span<uint8_t> bytes(reinterpret_cast<uint8_t*>(out.data()), out.size_bytes());
   MESHSEQ_RETURN_IF_ERROR(file.read_at(offset, bytes));
   if (order != std::endian::native) {
@@ -97,8 +96,7 @@ Status PointCacheSink::write_frame(std::span<const float> xyz) {
 
 Status PointCacheSink::finish() {
   if (written_ != info_.frame_count) {
-    return InvalidArgument("{}: {} frames written, the header promises {}", out_.path(), written_,
-                           info_.frame_count);
+    return InvalidArgument("{}: {} frames written, the header promises {}", out_.path(), written_, info_.frame_count);
   }
   return out_.commit();
 }
@@ -118,18 +116,18 @@ class CheckedSource final : public FrameSource {
   Status read_frame(uint32_t index, std::span<float> xyz) override {
     const SequenceInfo& info = inner_->info();
     if (index >= info.frame_count) {
-      return InvalidArgument("{}: frame {} requested, the sequence has {} frames",
-                             inner_->frame_location(0), index, info.frame_count);
+      return InvalidArgument("{}: frame {} requested, the sequence has {} frames", inner_->frame_location(0), index,
+                             info.frame_count);
     }
     if (xyz.size() != info.floats_per_frame()) {
-      return InvalidArgument("{}: frame buffer of {} floats, need {}",
-                             inner_->frame_location(index), xyz.size(), info.floats_per_frame());
+      return InvalidArgument("{}: frame buffer of {} floats, need {}", inner_->frame_location(index), xyz.size(),
+                             info.floats_per_frame());
     }
     MESHSEQ_RETURN_IF_ERROR(no_throw(name_, [&] { return inner_->read_frame(index, xyz); }));
     for (size_t i = 0; i < xyz.size(); ++i) {
       if (!std::isfinite(xyz[i])) {
-        return Corrupt("{}: vertex {}: {} is {}", inner_->frame_location(index), i / 3,
-                       axis_name(i), std::isnan(xyz[i]) ? "NaN" : "infinite");
+        return Corrupt("{}: vertex {}: {} is {}", inner_->frame_location(index), i / 3, axis_name(i),
+                       std::isnan(xyz[i]) ? "NaN" : "infinite");
       }
     }
     return {};
@@ -144,8 +142,7 @@ class CheckedSource final : public FrameSource {
 // writers keep every frame in memory) leaves write_frame() or finish().
 class GuardedSink final : public FrameSink {
  public:
-  GuardedSink(std::unique_ptr<FrameSink> inner, std::string path)
-      : inner_(std::move(inner)), path_(std::move(path)) {}
+  GuardedSink(std::unique_ptr<FrameSink> inner, std::string path) : inner_(std::move(inner)), path_(std::move(path)) {}
   Status write_frame(std::span<const float> xyz) override {
     return no_throw(path_, [&] { return inner_->write_frame(xyz); });
   }
@@ -167,8 +164,7 @@ StatusOr<std::unique_ptr<FrameSource>> make_checked_source(std::unique_ptr<Forma
   if (info.vertex_count == 0) return Corrupt("{}: empty sequence: no vertices", name);
   if (const Connectivity* c = inner->connectivity()) {
     if (c->vertex_count != info.vertex_count) {
-      return Internal("{}: connectivity of {} vertices for frames of {}", name, c->vertex_count,
-                      info.vertex_count);
+      return Internal("{}: connectivity of {} vertices for frames of {}", name, c->vertex_count, info.vertex_count);
     }
     MESHSEQ_RETURN_IF_ERROR(validate_connectivity(*c).context(name));
   }
@@ -204,8 +200,7 @@ StatusOr<Format> format_from_path(const std::string& path) {
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (internal::is_frame_pattern(path)) {
     if (ext == ".obj") return Format::kObjSequence;
-    return InvalidArgument("{}: a frame pattern must name .obj files (like frames/f_%04d.obj)",
-                           path);
+    return InvalidArgument("{}: a frame pattern must name .obj files (like frames/f_%04d.obj)", path);
   }
   if (ext == ".pc2") return Format::kPc2;
   if (ext == ".mdd") return Format::kMdd;
@@ -223,13 +218,12 @@ StatusOr<Format> format_from_path(const std::string& path) {
 
 namespace {
 
-StatusOr<OpenedSource> open_source_unguarded(const std::string& path,
-                                             const SourceOptions& options) {
+StatusOr<OpenedSource> open_source_unguarded(const std::string& path, const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(Format format, format_from_path(path));
   const bool cache = format == Format::kPc2 || format == Format::kMdd;
   if (!cache && !options.mesh_path.empty()) {
-    internal::emit_note(options, fmt::format("--mesh {} ignored: {} input has its own faces",
-                                             options.mesh_path, format_name(format)));
+    internal::emit_note(
+        options, fmt::format("--mesh {} ignored: {} input has its own faces", options.mesh_path, format_name(format)));
   }
   std::unique_ptr<internal::FormatSource> inner;
   switch (format) {
@@ -251,8 +245,7 @@ StatusOr<OpenedSource> open_source_unguarded(const std::string& path,
     }
     case Format::kGltf:
     case Format::kGlb: {
-      MESHSEQ_ASSIGN_OR_RETURN(inner,
-                               internal::open_gltf_source(path, format == Format::kGlb, options));
+      MESHSEQ_ASSIGN_OR_RETURN(inner, internal::open_gltf_source(path, format == Format::kGlb, options));
       break;
     }
     case Format::kMsq: {
@@ -267,18 +260,15 @@ StatusOr<OpenedSource> open_source_unguarded(const std::string& path,
   return opened;
 }
 
-StatusOr<std::unique_ptr<FrameSink>> open_sink_unguarded(const std::string& path,
-                                                         const SequenceInfo& info,
-                                                         const Connectivity* connectivity,
-                                                         const SinkOptions& options) {
+StatusOr<std::unique_ptr<FrameSink>> open_sink_unguarded(const std::string& path, const SequenceInfo& info,
+                                                         const Connectivity* connectivity, const SinkOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(Format format, format_from_path(path));
   if (info.frame_count == 0 || info.vertex_count == 0) {
-    return InvalidArgument("{}: nothing to write: {} frames of {} vertices", path, info.frame_count,
-                           info.vertex_count);
+    return InvalidArgument("{}: nothing to write: {} frames of {} vertices", path, info.frame_count, info.vertex_count);
   }
   if (connectivity && connectivity->vertex_count != info.vertex_count) {
-    return InvalidArgument("{}: connectivity of {} vertices for frames of {}", path,
-                           connectivity->vertex_count, info.vertex_count);
+    return InvalidArgument("{}: connectivity of {} vertices for frames of {}", path, connectivity->vertex_count,
+                           info.vertex_count);
   }
   switch (format) {
     case Format::kPc2:
@@ -300,23 +290,19 @@ StatusOr<std::unique_ptr<FrameSink>> open_sink_unguarded(const std::string& path
 
 }  // namespace
 
-StatusOr<OpenedSource> open_source_described(const std::string& path,
-                                             const SourceOptions& options) {
+StatusOr<OpenedSource> open_source_described(const std::string& path, const SourceOptions& options) {
   return no_throw(path, [&] { return open_source_unguarded(path, options); });
 }
 
-StatusOr<std::unique_ptr<FrameSource>> open_source(const std::string& path,
-                                                   const SourceOptions& options) {
+StatusOr<std::unique_ptr<FrameSource>> open_source(const std::string& path, const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(OpenedSource opened, open_source_described(path, options));
   return std::move(opened.source);
 }
 
 StatusOr<std::unique_ptr<FrameSink>> open_sink(const std::string& path, const SequenceInfo& info,
-                                               const Connectivity* connectivity,
-                                               const SinkOptions& options) {
+                                               const Connectivity* connectivity, const SinkOptions& options) {
   return no_throw(path, [&]() -> StatusOr<std::unique_ptr<FrameSink>> {
-    MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<FrameSink> sink,
-                             open_sink_unguarded(path, info, connectivity, options));
+    MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<FrameSink> sink, open_sink_unguarded(path, info, connectivity, options));
     return std::unique_ptr<FrameSink>(std::make_unique<internal::GuardedSink>(std::move(sink), path));
   });
 }

@@ -56,8 +56,7 @@ struct SourceOptions {
 // refuses empty sequences (0 frames or 0 vertices) and faces referencing
 // missing vertices when it opens, and a frame holding a NaN or an infinite
 // coordinate when it is read ("file: frame 3: vertex 17: y is NaN").
-StatusOr<std::unique_ptr<FrameSource>> open_source(const std::string& path,
-                                                   const SourceOptions& options = {});
+StatusOr<std::unique_ptr<FrameSource>> open_source(const std::string& path, const SourceOptions& options = {});
 
 // open_source() plus what `info` reports beyond SequenceInfo.
 struct OpenedSource {
@@ -65,8 +64,7 @@ struct OpenedSource {
   Format format = Format::kPc2;
   uint64_t input_bytes = 0;  // bytes of every file making up the input
 };
-StatusOr<OpenedSource> open_source_described(const std::string& path,
-                                             const SourceOptions& options = {});
+StatusOr<OpenedSource> open_source_described(const std::string& path, const SourceOptions& options = {});
 
 struct SinkOptions {
   bool overwrite = false;  // -y
@@ -81,8 +79,7 @@ struct SinkOptions {
 // here, before any frame is written. The sink expects exactly
 // info.frame_count frames.
 StatusOr<std::unique_ptr<FrameSink>> open_sink(const std::string& path, const SequenceInfo& info,
-                                               const Connectivity* connectivity,
-                                               const SinkOptions& options = {});
+                                               const Connectivity* connectivity, const SinkOptions& options = {});
 
 // The refusal open_sink() would make for an existing output, checked from the
 // path alone (the frame count is not known yet), so that a command can refuse

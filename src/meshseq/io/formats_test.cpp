@@ -40,8 +40,7 @@ TEST(Formats, FromTheName) {
     EXPECT_FALSE(f.ok()) << bad;
     EXPECT_EQ(f.status().code(), StatusCode::kInvalidArgument) << bad;
   }
-  EXPECT_NE(format_from_path("a.txt").status().message().find("cannot tell the format"),
-            std::string::npos);
+  EXPECT_NE(format_from_path("a.txt").status().message().find("cannot tell the format"), std::string::npos);
   EXPECT_STREQ(format_name(Format::kObjSequence), "OBJ sequence");
 }
 
@@ -73,8 +72,7 @@ TEST(Formats, AnExistingOutputIsRefusedBeforeAnyWorkAndKeptOnFailure) {
     EXPECT_EQ(check_sink_path(path).code(), StatusCode::kInvalidArgument) << name;
     auto refused = open_sink(path, s.info, &s.connectivity);
     ASSERT_FALSE(refused.ok()) << name;
-    EXPECT_NE(refused.status().message().find("output exists (use -y to overwrite)"),
-              std::string::npos);
+    EXPECT_NE(refused.status().message().find("output exists (use -y to overwrite)"), std::string::npos);
     SinkOptions o;
     o.overwrite = true;
     EXPECT_TRUE(check_sink_path(path, o).ok());
@@ -91,9 +89,7 @@ TEST(Formats, AnExistingOutputIsRefusedBeforeAnyWorkAndKeptOnFailure) {
     ASSERT_TRUE(copy_frames(*source, **sink).ok()) << name;
     EXPECT_GT(testing::read_bytes(path).size(), 3u) << name;
   }
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()),
-                          std::filesystem::directory_iterator()),
-            4)
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 4)
       << "temporary files left behind";
 }
 

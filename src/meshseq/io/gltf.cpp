@@ -142,8 +142,8 @@ class GltfChecker {
   GltfChecker(const tinygltf::Model& model, const std::string& path) : m_(model), path_(path) {}
 
   // The bytes [offset, offset + length) of buffer view `index`.
-  StatusOr<const uint8_t*> view_bytes(int index, uint64_t offset, uint64_t length,
-                                      size_t* view_length, const std::string& what) const {
+  StatusOr<const uint8_t*> view_bytes(int index, uint64_t offset, uint64_t length, size_t* view_length,
+                                      const std::string& what) const {
     if (index < 0 || size_t(index) >= m_.bufferViews.size()) {
       return Corrupt("{}: {}: buffer view {} does not exist", path_, what, index);
     }
@@ -153,12 +153,12 @@ class GltfChecker {
     }
     const auto& data = m_.buffers[size_t(v.buffer)].data;
     if (v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset) {
-      return Corrupt("{}: buffer view {} ({} bytes at offset {}) overruns buffer {} of {} bytes",
-                     path_, index, v.byteLength, v.byteOffset, v.buffer, data.size());
+      return Corrupt("{}: buffer view {} ({} bytes at offset {}) overruns buffer {} of {} bytes", path_, index,
+                     v.byteLength, v.byteOffset, v.buffer, data.size());
     }
     if (offset > v.byteLength || length > v.byteLength - offset) {
-      return Corrupt("{}: {}: needs {} bytes at offset {} of buffer view {}, which has {}", path_,
-                     what, length, offset, index, v.byteLength);
+      return Corrupt("{}: {}: needs {} bytes at offset {} of buffer view {}, which has {}", path_, what, length, offset,
+                     index, v.byteLength);
     }
     if (view_length) *view_length = v.byteLength;
     return data.data() + v.byteOffset + offset;
@@ -171,13 +171,11 @@ class GltfChecker {
     }
     const tinygltf::Accessor& a = m_.accessors[size_t(index)];
     const std::string name = fmt::format("accessor {} ({})", index, what);
-    if (a.type != type)
-      return Corrupt("{}: {}: type {} is not the expected {}", path_, name, a.type, type);
+    if (a.type != type) return Corrupt("{}: {}: type {} is not the expected {}", path_, name, a.type, type);
     bool allowed = false;
     for (int t : component_types) allowed |= t == a.componentType;
     if (!allowed) {
-      return Unsupported("{}: {}: component type {} not handled here", path_, name,
-                         a.componentType);
+      return Unsupported("{}: {}: component type {} not handled here", path_, name, a.componentType);
     }
     AccessorView view;
     view.count = a.count;
@@ -191,8 +189,8 @@ class GltfChecker {
       const tinygltf::BufferView& bv = m_.bufferViews[size_t(a.bufferView)];
       view.stride = bv.byteStride ? bv.byteStride : element;
       if (view.stride < element) {
-        return Corrupt("{}: {}: byte stride {} is smaller than an element ({} bytes)", path_, name,
-                       view.stride, element);
+        return Corrupt("{}: {}: byte stride {} is smaller than an element ({} bytes)", path_, name, view.stride,
+                       element);
       }
       uint64_t span = 0;
       if (a.count > 0) {
@@ -202,8 +200,7 @@ class GltfChecker {
         }
         span = *steps + element;
       }
-      MESHSEQ_ASSIGN_OR_RETURN(view.data,
-                               view_bytes(a.bufferView, a.byteOffset, span, nullptr, name));
+      MESHSEQ_ASSIGN_OR_RETURN(view.data, view_bytes(a.bufferView, a.byteOffset, span, nullptr, name));
     }
     if (a.sparse.isSparse) {
       const auto& s = a.sparse;
@@ -221,20 +218,16 @@ class GltfChecker {
       if (s.indices.byteOffset < 0 || s.values.byteOffset < 0) {
         return Corrupt("{}: {}: negative sparse byte offset", path_, name);
       }
-      MESHSEQ_ASSIGN_OR_RETURN(
-          view.sparse_indices,
-          view_bytes(s.indices.bufferView, uint64_t(s.indices.byteOffset),
-                     uint64_t(s.count) * isize, nullptr, name + " sparse indices"));
-      MESHSEQ_ASSIGN_OR_RETURN(
-          view.sparse_values,
-          view_bytes(s.values.bufferView, uint64_t(s.values.byteOffset),
-                     uint64_t(s.count) * element, nullptr, name + " sparse values"));
+      MESHSEQ_ASSIGN_OR_RETURN(view.sparse_indices,
+                               view_bytes(s.indices.bufferView, uint64_t(s.indices.byteOffset),
+                                          uint64_t(s.count) * isize, nullptr, name + " sparse indices"));
+      MESHSEQ_ASSIGN_OR_RETURN(view.sparse_values,
+                               view_bytes(s.values.bufferView, uint64_t(s.values.byteOffset),
+                                          uint64_t(s.count) * element, nullptr, name + " sparse values"));
       for (size_t i = 0; i < view.sparse_count; ++i) {
-        const uint32_t at =
-            read_uint(view.sparse_indices + i * size_t(isize), view.sparse_index_type);
+        const uint32_t at = read_uint(view.sparse_indices + i * size_t(isize), view.sparse_index_type);
         if (at >= a.count) {
-          return Corrupt("{}: {}: sparse index {} beyond its {} elements", path_, name, at,
-                         a.count);
+          return Corrupt("{}: {}: sparse index {} beyond its {} elements", path_, name, at, a.count);
         }
       }
     }
@@ -259,8 +252,7 @@ bool fs_exists(const std::string& path, void*) {
   return fs::is_regular_file(path, ec);
 }
 std::string fs_expand(const std::string& path, void*) { return path; }
-bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path,
-             void* user) {
+bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
   StatusOr<std::vector<uint8_t>> bytes = read_file(path, kMaxFileBytes);
   if (!bytes.ok()) {
     if (err) *err = bytes.status().message();
@@ -274,8 +266,7 @@ bool fs_write(std::string* err, const std::string&, const std::vector<unsigned c
   if (err) *err = "meshseq does not write through tinygltf's file callbacks";
   return false;
 }
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
-                const unsigned char*, int, void*) {
+bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
   return true;
 }
 
@@ -293,28 +284,24 @@ Status check_glb(const std::string& path, std::span<const uint8_t> bytes) {
   ByteReader r(bytes);
   uint32_t magic = 0, version = 0, length = 0, json_length = 0, json_type = 0;
   if (!(r.read_le(&magic) && r.read_le(&version) && r.read_le(&length))) {
-    return Truncated("{}: truncated: a GLB header needs 12 bytes, the file has {}", path,
+    return Truncated("{}: truncated: a GLB header needs 12 bytes, the file has {}", path, bytes.size());
+  }
+  if (magic != 0x46546C67) return Corrupt("{}: not a GLB file (no \"glTF\" magic at offset 0)", path);
+  if (version != 2) return Unsupported("{}: GLB version {} at offset 4 (only 2 is read)", path, version);
+  if (length > bytes.size()) {
+    return Truncated("{}: truncated: the GLB header (offset 8) says {} bytes, the file has {}", path, length,
                      bytes.size());
   }
-  if (magic != 0x46546C67)
-    return Corrupt("{}: not a GLB file (no \"glTF\" magic at offset 0)", path);
-  if (version != 2)
-    return Unsupported("{}: GLB version {} at offset 4 (only 2 is read)", path, version);
-  if (length > bytes.size()) {
-    return Truncated("{}: truncated: the GLB header (offset 8) says {} bytes, the file has {}",
-                     path, length, bytes.size());
-  }
   if (length < bytes.size()) {
-    return Corrupt("{}: {} bytes after the end of the GLB data (offset {})", path,
-                   bytes.size() - length, length);
+    return Corrupt("{}: {} bytes after the end of the GLB data (offset {})", path, bytes.size() - length, length);
   }
   if (!(r.read_le(&json_length) && r.read_le(&json_type))) {
     return Truncated("{}: truncated: no JSON chunk header at offset 12", path);
   }
   if (json_type != 0x4E4F534A) return Corrupt("{}: the chunk at offset 12 is not JSON", path);
   if (json_length > r.remaining()) {
-    return Truncated("{}: truncated: the JSON chunk at offset 20 needs {} bytes, {} remain", path,
-                     json_length, r.remaining());
+    return Truncated("{}: truncated: the JSON chunk at offset 20 needs {} bytes, {} remain", path, json_length,
+                     r.remaining());
   }
   (void)r.skip(json_length);
   if (r.at_end()) return {};
@@ -325,8 +312,8 @@ Status check_glb(const std::string& path, std::span<const uint8_t> bytes) {
   }
   if (bin_type != 0x004E4942) return Corrupt("{}: the chunk at offset {} is not BIN", path, bin_at);
   if (bin_length > r.remaining()) {
-    return Truncated("{}: truncated: the BIN chunk at offset {} needs {} bytes, {} remain", path,
-                     bin_at + 8, bin_length, r.remaining());
+    return Truncated("{}: truncated: the BIN chunk at offset {} needs {} bytes, {} remain", path, bin_at + 8,
+                     bin_length, r.remaining());
   }
   return {};
 }
@@ -356,15 +343,12 @@ class GltfSource final : public FormatSource {
     }
     const tinygltf::Primitive& prim = mesh.primitives[0];
     if (prim.mode != -1 && prim.mode != TINYGLTF_MODE_TRIANGLES) {
-      return Unsupported("{}: mesh 0 primitive 0 has mode {} (only TRIANGLES, 4, is read)", path_,
-                         prim.mode);
+      return Unsupported("{}: mesh 0 primitive 0 has mode {} (only TRIANGLES, 4, is read)", path_, prim.mode);
     }
     auto pos = prim.attributes.find("POSITION");
-    if (pos == prim.attributes.end())
-      return Corrupt("{}: mesh 0 primitive 0 has no POSITION", path_);
-    MESHSEQ_ASSIGN_OR_RETURN(AccessorView positions,
-                             check.accessor(pos->second, TINYGLTF_TYPE_VEC3,
-                                            {TINYGLTF_COMPONENT_TYPE_FLOAT}, "POSITION"));
+    if (pos == prim.attributes.end()) return Corrupt("{}: mesh 0 primitive 0 has no POSITION", path_);
+    MESHSEQ_ASSIGN_OR_RETURN(AccessorView positions, check.accessor(pos->second, TINYGLTF_TYPE_VEC3,
+                                                                    {TINYGLTF_COMPONENT_TYPE_FLOAT}, "POSITION"));
     if (positions.count > UINT32_MAX) return LimitExceeded("{}: more than 2^32 vertices", path_);
     const uint32_t v = static_cast<uint32_t>(positions.count);
     base_.resize(size_t{v} * 3);
@@ -376,13 +360,11 @@ class GltfSource final : public FormatSource {
         targets_.emplace_back();  // no POSITION: a zero delta
         continue;
       }
-      MESHSEQ_ASSIGN_OR_RETURN(
-          AccessorView delta,
-          check.accessor(t->second, TINYGLTF_TYPE_VEC3, {TINYGLTF_COMPONENT_TYPE_FLOAT},
-                         fmt::format("morph target {} POSITION", j)));
+      MESHSEQ_ASSIGN_OR_RETURN(AccessorView delta,
+                               check.accessor(t->second, TINYGLTF_TYPE_VEC3, {TINYGLTF_COMPONENT_TYPE_FLOAT},
+                                              fmt::format("morph target {} POSITION", j)));
       if (delta.count != v) {
-        return Corrupt("{}: morph target {} has {} positions for {} vertices", path_, j,
-                       delta.count, v);
+        return Corrupt("{}: morph target {} has {} positions for {} vertices", path_, j, delta.count, v);
       }
       targets_.push_back(delta);
     }
@@ -395,9 +377,7 @@ class GltfSource final : public FormatSource {
 
   const SequenceInfo& info() const override { return info_; }
   const Connectivity* connectivity() const override { return &connectivity_; }
-  std::string frame_location(uint32_t index) const override {
-    return fmt::format("{}: frame {}", path_, index);
-  }
+  std::string frame_location(uint32_t index) const override { return fmt::format("{}: frame {}", path_, index); }
   uint64_t input_bytes() const override { return bytes_; }
 
   Status read_frame(uint32_t index, std::span<float> xyz) override {
@@ -405,8 +385,7 @@ class GltfSource final : public FormatSource {
     const size_t t = targets_.size();
     if (t == 0) return {};
     if (animated_) {
-      weights_.read_floats(size_t{index} * weights_per_key_ + weights_offset_, t,
-                           weights_row_.data());
+      weights_.read_floats(size_t{index} * weights_per_key_ + weights_offset_, t, weights_row_.data());
     } else {
       weights_row_ = static_weights_;
     }
@@ -433,12 +412,11 @@ class GltfSource final : public FormatSource {
       for (uint32_t i = 0; i < v; i += 3) connectivity_.triangles.push_back({i, i + 1, i + 2});
       return {};
     }
-    MESHSEQ_ASSIGN_OR_RETURN(AccessorView indices,
-                             check.accessor(prim.indices, TINYGLTF_TYPE_SCALAR,
-                                            {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
-                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
-                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT},
-                                            "indices"));
+    MESHSEQ_ASSIGN_OR_RETURN(AccessorView indices, check.accessor(prim.indices, TINYGLTF_TYPE_SCALAR,
+                                                                  {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                                                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT},
+                                                                  "indices"));
     if (indices.count % 3 != 0) {
       return Corrupt("{}: {} indices do not make triangles", path_, indices.count);
     }
@@ -449,8 +427,7 @@ class GltfSource final : public FormatSource {
     for (size_t i = 0; i < indices.count; ++i) {
       const uint32_t index = indices.read_index(i);
       if (index >= v) {
-        return Corrupt("{}: index {} (triangle {}) is {}, beyond the {} vertices", path_, i,
-                       i / 3 + 1, index, v);
+        return Corrupt("{}: index {} (triangle {}) is {}, beyond the {} vertices", path_, i, i / 3 + 1, index, v);
       }
       connectivity_.triangles[i / 3][i % 3] = index;
     }
@@ -463,8 +440,7 @@ class GltfSource final : public FormatSource {
     const tinygltf::Animation* animation = nullptr;
     for (const auto& a : model_.animations) {
       for (const auto& c : a.channels) {
-        if (c.target_path == "weights" && c.target_node >= 0 &&
-            size_t(c.target_node) < model_.nodes.size() &&
+        if (c.target_path == "weights" && c.target_node >= 0 && size_t(c.target_node) < model_.nodes.size() &&
             model_.nodes[size_t(c.target_node)].mesh == 0) {
           channel = &c;
           animation = &a;
@@ -479,36 +455,31 @@ class GltfSource final : public FormatSource {
       static_weights_.assign(t, 0.0f);
       if (!mesh.weights.empty()) {
         if (mesh.weights.size() != t) {
-          return Corrupt("{}: mesh 0 has {} default weights for {} morph targets", path_,
-                         mesh.weights.size(), t);
+          return Corrupt("{}: mesh 0 has {} default weights for {} morph targets", path_, mesh.weights.size(), t);
         }
         for (size_t j = 0; j < t; ++j) static_weights_[j] = static_cast<float>(mesh.weights[j]);
       }
       return {};
     }
     if (channel->sampler < 0 || size_t(channel->sampler) >= animation->samplers.size()) {
-      return Corrupt("{}: animation channel uses sampler {}, which does not exist", path_,
-                     channel->sampler);
+      return Corrupt("{}: animation channel uses sampler {}, which does not exist", path_, channel->sampler);
     }
     const tinygltf::AnimationSampler& sampler = animation->samplers[size_t(channel->sampler)];
-    MESHSEQ_ASSIGN_OR_RETURN(AccessorView times,
-                             check.accessor(sampler.input, TINYGLTF_TYPE_SCALAR,
-                                            {TINYGLTF_COMPONENT_TYPE_FLOAT}, "key times"));
-    MESHSEQ_ASSIGN_OR_RETURN(
-        weights_,
-        check.accessor(sampler.output, TINYGLTF_TYPE_SCALAR,
-                       {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
-                        TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_COMPONENT_TYPE_BYTE,
-                        TINYGLTF_COMPONENT_TYPE_SHORT},
-                       "weights"));
+    MESHSEQ_ASSIGN_OR_RETURN(AccessorView times, check.accessor(sampler.input, TINYGLTF_TYPE_SCALAR,
+                                                                {TINYGLTF_COMPONENT_TYPE_FLOAT}, "key times"));
+    MESHSEQ_ASSIGN_OR_RETURN(weights_,
+                             check.accessor(sampler.output, TINYGLTF_TYPE_SCALAR,
+                                            {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_COMPONENT_TYPE_BYTE,
+                                             TINYGLTF_COMPONENT_TYPE_SHORT},
+                                            "weights"));
     const size_t keys = times.count;
     if (keys == 0) return Corrupt("{}: the weights animation has no key", path_);
     if (keys > UINT32_MAX) return LimitExceeded("{}: more than 2^32 key times", path_);
     if (sampler.interpolation == "CUBICSPLINE") {
       weights_per_key_ = 3 * t;  // in-tangents, values, out-tangents
       weights_offset_ = t;
-    } else if (sampler.interpolation.empty() || sampler.interpolation == "LINEAR" ||
-               sampler.interpolation == "STEP") {
+    } else if (sampler.interpolation.empty() || sampler.interpolation == "LINEAR" || sampler.interpolation == "STEP") {
       weights_per_key_ = t;
       weights_offset_ = 0;
     } else {
@@ -516,8 +487,8 @@ class GltfSource final : public FormatSource {
     }
     const std::optional<uint64_t> need = checked_mul(keys, weights_per_key_);
     if (!need || *need != weights_.count) {
-      return Corrupt("{}: the weights accessor has {} values, {} keys x {} morph targets need {}",
-                     path_, weights_.count, keys, t, need ? *need : 0);
+      return Corrupt("{}: the weights accessor has {} values, {} keys x {} morph targets need {}", path_,
+                     weights_.count, keys, t, need ? *need : 0);
     }
     std::vector<float> key_times(keys);
     times.read_floats(0, keys, key_times.data());
@@ -556,12 +527,10 @@ class GltfSink final : public FrameSink {
 
   Status write_frame(std::span<const float> xyz) override {
     if (written_ >= info_.frame_count) {
-      return InvalidArgument("{}: more than the {} frames announced", out_.path(),
-                             info_.frame_count);
+      return InvalidArgument("{}: more than the {} frames announced", out_.path(), info_.frame_count);
     }
     if (xyz.size() != info_.floats_per_frame()) {
-      return InvalidArgument("{}: frame of {} floats, need {}", out_.path(), xyz.size(),
-                             info_.floats_per_frame());
+      return InvalidArgument("{}: frame of {} floats, need {}", out_.path(), xyz.size(), info_.floats_per_frame());
     }
     frames_.insert(frames_.end(), xyz.begin(), xyz.end());
     ++written_;
@@ -570,8 +539,7 @@ class GltfSink final : public FrameSink {
 
   Status finish() override {
     if (written_ != info_.frame_count) {
-      return InvalidArgument("{}: {} frames written, {} announced", out_.path(), written_,
-                             info_.frame_count);
+      return InvalidArgument("{}: {} frames written, {} announced", out_.path(), written_, info_.frame_count);
     }
     std::string bytes;
     try {
@@ -590,8 +558,7 @@ class GltfSink final : public FrameSink {
   }
 
  private:
-  static void min_max(std::span<const float> xyz, std::vector<double>* lo,
-                      std::vector<double>* hi) {
+  static void min_max(std::span<const float> xyz, std::vector<double>* lo, std::vector<double>* hi) {
     lo->assign(3, std::numeric_limits<double>::infinity());
     hi->assign(3, -std::numeric_limits<double>::infinity());
     for (size_t i = 0; i < xyz.size(); ++i) {
@@ -642,19 +609,17 @@ class GltfSink final : public FrameSink {
     prim.attributes["POSITION"] =
         add_accessor(add_view(base.data(), base.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
                      TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, info_.vertex_count, lo, hi);
-    prim.indices =
-        add_accessor(add_view(connectivity_.triangles.data(), connectivity_.triangles.size() * 12,
-                              TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-                     TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
-                     connectivity_.triangles.size() * 3, {}, {});
+    prim.indices = add_accessor(add_view(connectivity_.triangles.data(), connectivity_.triangles.size() * 12,
+                                         TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                                connectivity_.triangles.size() * 3, {}, {});
     tinygltf::Value::Array names;
     for (size_t k = 0; k < frames; ++k) {
       std::span<const float> delta(frames_.data() + k * n, n);
       min_max(delta, &lo, &hi);
       std::map<std::string, int> target;
       target["POSITION"] = add_accessor(add_view(delta.data(), n * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                                        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
-                                        info_.vertex_count, lo, hi);
+                                        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, info_.vertex_count, lo, hi);
       prim.targets.push_back(std::move(target));
       names.emplace_back(fmt::format("frame_{:04d}", k));
     }
@@ -663,9 +628,8 @@ class GltfSink final : public FrameSink {
     const double fps = info_.frame_rate > 0.0 ? info_.frame_rate : 25.0;
     std::vector<float> times(frames);
     for (size_t k = 0; k < frames; ++k) times[k] = static_cast<float>(static_cast<double>(k) / fps);
-    const int time_accessor =
-        add_accessor(add_view(times.data(), frames * 4, 0), TINYGLTF_COMPONENT_TYPE_FLOAT,
-                     TINYGLTF_TYPE_SCALAR, frames, {times.front()}, {times.back()});
+    const int time_accessor = add_accessor(add_view(times.data(), frames * 4, 0), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                           TINYGLTF_TYPE_SCALAR, frames, {times.front()}, {times.back()});
     std::vector<float> weights(frames * frames, 0.0f);
     for (size_t k = 0; k < frames; ++k) weights[k * frames + k] = 1.0f;
     const int weight_accessor =
@@ -731,11 +695,10 @@ StatusOr<std::unique_ptr<FormatSource>> open_gltf_source(const std::string& path
     loader.SetFsCallbacks({&fs_exists, &fs_expand, &fs_read, &fs_write, &access});
     const std::string base_dir = fs::path(path).parent_path().string();
     if (binary) {
-      ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(),
-                                       static_cast<unsigned int>(bytes.size()), base_dir);
+      ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
+                                       base_dir);
     } else {
-      ok = loader.LoadASCIIFromString(&model, &err, &warn,
-                                      reinterpret_cast<const char*>(bytes.data()),
+      ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
                                       static_cast<unsigned int>(bytes.size()), base_dir);
     }
   } catch (const std::exception& e) {
@@ -750,10 +713,8 @@ StatusOr<std::unique_ptr<FormatSource>> open_gltf_source(const std::string& path
   return std::unique_ptr<FormatSource>(std::move(source));
 }
 
-StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, bool binary,
-                                                    const SequenceInfo& info,
-                                                    const Connectivity* connectivity,
-                                                    const SinkOptions& options) {
+StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, bool binary, const SequenceInfo& info,
+                                                    const Connectivity* connectivity, const SinkOptions& options) {
   if (!connectivity) {
     return InvalidArgument("{}: glTF output needs faces: give the connectivity with --mesh", path);
   }
@@ -767,16 +728,14 @@ StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, boo
   const std::optional<uint64_t> positions = checked_mul(12 * v, f + 1);
   const std::optional<uint64_t> weights = checked_mul(4 * f, f);
   const uint64_t limit = binary ? 0xF0000000ull : 0xB0000000ull;
-  if (!positions || !weights ||
-      *positions + *weights + 12 * connectivity->triangles.size() > limit) {
+  if (!positions || !weights || *positions + *weights + 12 * connectivity->triangles.size() > limit) {
     return LimitExceeded(
         "{}: {} frames of {} vertices make a glTF buffer beyond the {} GiB glTF readers accept "
         "(write PC2 instead)",
         path, f, v, binary ? "3.75" : "2.75");
   }
   MESHSEQ_ASSIGN_OR_RETURN(AtomicOutput out, AtomicOutput::create(path, options.overwrite));
-  return std::unique_ptr<FrameSink>(
-      std::make_unique<GltfSink>(std::move(out), binary, info, *connectivity));
+  return std::unique_ptr<FrameSink>(std::make_unique<GltfSink>(std::move(out), binary, info, *connectivity));
 }
 
 }  // namespace meshseq::io::internal

@@ -209,8 +209,7 @@ struct HandMade {
   }
 };
 
-HandMade hand_made(const std::string& interpolation, const std::vector<float>& weights,
-                   size_t keys) {
+HandMade hand_made(const std::string& interpolation, const std::vector<float>& weights, size_t keys) {
   HandMade h;
   h.gltf = {{"asset", {{"version", "2.0"}, {"generator", "hand"}}}, {"bufferViews", json::array()}};
   const float base[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
@@ -220,11 +219,9 @@ HandMade hand_made(const std::string& interpolation, const std::vector<float>& w
   const float sparse_value[] = {0, 0, 5};
   std::vector<float> times;
   for (size_t k = 0; k < keys; ++k) times.push_back(static_cast<float>(k) * 0.5f);
-  const size_t vb = h.add(base, sizeof base), vi = h.add(indices, sizeof indices),
-               vd = h.add(delta0, sizeof delta0), vsi = h.add(sparse_index, 1),
-               vsv = h.add(sparse_value, sizeof sparse_value),
-               vt = h.add(times.data(), times.size() * 4),
-               vw = h.add(weights.data(), weights.size() * 4);
+  const size_t vb = h.add(base, sizeof base), vi = h.add(indices, sizeof indices), vd = h.add(delta0, sizeof delta0),
+               vsi = h.add(sparse_index, 1), vsv = h.add(sparse_value, sizeof sparse_value),
+               vt = h.add(times.data(), times.size() * 4), vw = h.add(weights.data(), weights.size() * 4);
   h.gltf["accessors"] = json::array({
       {{"bufferView", vb},
        {"componentType", 5126},
@@ -257,18 +254,15 @@ HandMade hand_made(const std::string& interpolation, const std::vector<float>& w
       {{"bufferView", vw}, {"componentType", 5126}, {"count", weights.size()}, {"type", "SCALAR"}},
   });
   h.gltf["meshes"] = json::array(
-      {{{"primitives",
-         json::array({{{"attributes", {{"POSITION", 0}}},
-                       {"indices", 1},
-                       {"targets", json::array({{{"POSITION", 2}}, {{"POSITION", 3}}})}}})}}});
+      {{{"primitives", json::array({{{"attributes", {{"POSITION", 0}}},
+                                     {"indices", 1},
+                                     {"targets", json::array({{{"POSITION", 2}}, {{"POSITION", 3}}})}}})}}});
   h.gltf["nodes"] = json::array({{{"mesh", 0}}});
   h.gltf["scenes"] = json::array({{{"nodes", {0}}}});
   h.gltf["scene"] = 0;
-  h.gltf["animations"] = json::array(
-      {{{"samplers",
-         json::array({{{"input", 4}, {"output", 5}, {"interpolation", interpolation}}})},
-        {"channels",
-         json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}})}}});
+  h.gltf["animations"] =
+      json::array({{{"samplers", json::array({{{"input", 4}, {"output", 5}, {"interpolation", interpolation}}})},
+                    {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}})}}});
   return h;
 }
 
@@ -293,8 +287,8 @@ TEST(Gltf, ReadsOtherToolsLinearWeightsSparseTargetsAndExternalBuffers) {
   EXPECT_EQ(opened->format, Format::kGltf);
   EXPECT_EQ(s.info().frame_count, 4u);
   EXPECT_EQ(s.info().frame_rate, 2.0);  // keys every 0.5 s
-  EXPECT_EQ(opened->input_bytes, testing::read_bytes(dir.file("hand.gltf")).size() +
-                                     testing::read_bytes(dir.file("hand.bin")).size());
+  EXPECT_EQ(opened->input_bytes,
+            testing::read_bytes(dir.file("hand.gltf")).size() + testing::read_bytes(dir.file("hand.bin")).size());
   ASSERT_NE(s.connectivity(), nullptr);
   EXPECT_EQ(s.connectivity()->triangles, (std::vector<Triangle>{{0, 1, 2}}));
   const auto f = all_frames(s);
@@ -307,8 +301,7 @@ TEST(Gltf, ReadsOtherToolsLinearWeightsSparseTargetsAndExternalBuffers) {
 TEST(Gltf, CubicSplineWeightsAreReadAtTheirKeyValues) {
   TempDir dir;
   // Per key: in-tangents (2), values (2), out-tangents (2).
-  hand_made("CUBICSPLINE", {9, 9, 1, 0, 9, 9, /**/ 9, 9, 0, 1, 9, 9}, 2)
-      .write(dir.path().string(), "cubic");
+  hand_made("CUBICSPLINE", {9, 9, 1, 0, 9, 9, /**/ 9, 9, 0, 1, 9, 9}, 2).write(dir.path().string(), "cubic");
   auto s = open_source(dir.file("cubic.gltf"));
   ASSERT_TRUE(s.ok()) << s.status().message();
   const auto f = all_frames(**s);
@@ -349,20 +342,16 @@ TEST(Gltf, RefusesMalformedGlbContainers) {
     testing::write_bytes(dir.file(name), b);
     return dir.file(name);
   };
-  expect_refused(variant("magic.glb", [](auto& b) { b[0] = 'x'; }), StatusCode::kCorrupt,
-                 "not a GLB file");
-  expect_refused(variant("version.glb", [](auto& b) { b[4] = 1; }), StatusCode::kUnsupported,
-                 "GLB version 1");
-  expect_refused(variant("cut.glb", [](auto& b) { b.resize(b.size() - 9); }),
-                 StatusCode::kTruncated, "the file has");
+  expect_refused(variant("magic.glb", [](auto& b) { b[0] = 'x'; }), StatusCode::kCorrupt, "not a GLB file");
+  expect_refused(variant("version.glb", [](auto& b) { b[4] = 1; }), StatusCode::kUnsupported, "GLB version 1");
+  expect_refused(variant("cut.glb", [](auto& b) { b.resize(b.size() - 9); }), StatusCode::kTruncated, "the file has");
   expect_refused(variant("tiny.glb", [](auto& b) { b.resize(7); }), StatusCode::kTruncated,
                  "a GLB header needs 12 bytes");
   expect_refused(variant("extra.glb", [](auto& b) { b.push_back(0); }), StatusCode::kCorrupt,
                  "1 bytes after the end of the GLB data");
   expect_refused(variant("chunk.glb", [](auto& b) { b[16] = 'X'; }), StatusCode::kCorrupt,
                  "the chunk at offset 12 is not JSON");
-  expect_refused(variant("json.glb", [](auto& b) { b[20] = '!'; }), StatusCode::kCorrupt,
-                 "invalid glTF");
+  expect_refused(variant("json.glb", [](auto& b) { b[20] = '!'; }), StatusCode::kCorrupt, "invalid glTF");
   expect_refused(dir.file("missing.glb"), StatusCode::kIoError, "cannot open");
 }
 
@@ -376,23 +365,20 @@ TEST(Gltf, RefusesInconsistentModels) {
     const char* message;
   };
   const Case cases[] = {
-      {"mode", [](HandMade& h) { h.gltf["meshes"][0]["primitives"][0]["mode"] = 0; },
-       StatusCode::kUnsupported, "has mode 0 (only TRIANGLES"},
-      {"noposition",
-       [](HandMade& h) { h.gltf["meshes"][0]["primitives"][0]["attributes"].erase("POSITION"); },
+      {"mode", [](HandMade& h) { h.gltf["meshes"][0]["primitives"][0]["mode"] = 0; }, StatusCode::kUnsupported,
+       "has mode 0 (only TRIANGLES"},
+      {"noposition", [](HandMade& h) { h.gltf["meshes"][0]["primitives"][0]["attributes"].erase("POSITION"); },
        StatusCode::kCorrupt, "has no POSITION"},
-      {"index",
-       [](HandMade& h) { h.bin[h.gltf["bufferViews"][1]["byteOffset"].get<size_t>()] = 7; },
+      {"index", [](HandMade& h) { h.bin[h.gltf["bufferViews"][1]["byteOffset"].get<size_t>()] = 7; },
        StatusCode::kCorrupt, "index 0 (triangle 1) is 7, beyond the 3 vertices"},
       {"overrun", [](HandMade& h) { h.gltf["accessors"][0]["count"] = 1000; }, StatusCode::kCorrupt,
        "needs 12000 bytes at offset 0 of buffer view 0"},
       {"weights", [](HandMade& h) { h.gltf["accessors"][5]["count"] = 3; }, StatusCode::kCorrupt,
        "the weights accessor has 3 values, 2 keys x 2 morph targets need 4"},
-      {"extension",
-       [](HandMade& h) { h.gltf["extensionsRequired"] = {"KHR_draco_mesh_compression"}; },
+      {"extension", [](HandMade& h) { h.gltf["extensionsRequired"] = {"KHR_draco_mesh_compression"}; },
        StatusCode::kUnsupported, "KHR_draco_mesh_compression"},
-      {"targetcount", [](HandMade& h) { h.gltf["accessors"][2]["count"] = 2; },
-       StatusCode::kCorrupt, "morph target 0 has 2 positions for 3 vertices"},
+      {"targetcount", [](HandMade& h) { h.gltf["accessors"][2]["count"] = 2; }, StatusCode::kCorrupt,
+       "morph target 0 has 2 positions for 3 vertices"},
   };
   for (const Case& c : cases) {
     HandMade h = hand_made("LINEAR", w, 2);

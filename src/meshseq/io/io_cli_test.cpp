@@ -34,9 +34,7 @@ std::vector<uint8_t> pc2_bytes(int32_t points, int32_t samples, const std::vecto
   return w.bytes();
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
+void write_text(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 void write_sequence(const Sequence& s, const std::string& path) {
   auto source = make_memory_source(s);
@@ -152,23 +150,19 @@ TEST(Cli, EveryKindOfBadInputIsOneLineAndExit1) {
   expect_error(run_meshseq({"info", "-i", dir.file("trunc.pc2")}),
                dir.file("trunc.pc2") + ": truncated: the header promises 3 frames");
   expect_error(run_meshseq({"info", "-i", dir.file("magic.pc2")}), "not a PC2 file");
-  expect_error(run_meshseq({"info", "-i", dir.file("neg.pc2")}),
-               "negative vertex count -5 at offset 16");
+  expect_error(run_meshseq({"info", "-i", dir.file("neg.pc2")}), "negative vertex count -5 at offset 16");
   expect_error(run_meshseq({"info", "-i", dir.file("absurd.pc2")}),
                "the header promises 1073741824 frames of 1073741824 vertices");
   expect_error(run_meshseq({"info", "-i", dir.file("empty.pc2")}), "empty sequence: no frames");
-  expect_error(run_meshseq({"info", "-i", dir.file("nan.pc2")}),
-               dir.file("nan.pc2") + ": frame 0: vertex 1: x is NaN");
+  expect_error(run_meshseq({"info", "-i", dir.file("nan.pc2")}), dir.file("nan.pc2") + ": frame 0: vertex 1: x is NaN");
   expect_error(run_meshseq({"info", "-i", dir.file("face.obj")}),
                "face.obj: line 5: face references vertex 9 but the file has 3 vertices");
-  expect_error(run_meshseq({"info", "-i", dir.file("seq")}),
-               "a2.obj (frame 1): 2 vertices, but the first frame");
+  expect_error(run_meshseq({"info", "-i", dir.file("seq")}), "a2.obj (frame 1): 2 vertices, but the first frame");
   expect_error(run_meshseq({"info", "-i", dir.file("none")}), "the folder holds no .obj files");
   expect_error(run_meshseq({"info", "-i", dir.file("missing.pc2")}), "cannot open");
   expect_error(run_meshseq({"info", "-i", dir.file("bad.glb")}),
                "the GLB header (offset 8) says 99 bytes, the file has 12");
-  expect_error(run_meshseq({"info", "-i", dir.file("nan.pc2"), "--mesh", dir.file("face.obj")}),
-               "face.obj: line 5");
+  expect_error(run_meshseq({"info", "-i", dir.file("nan.pc2"), "--mesh", dir.file("face.obj")}), "face.obj: line 5");
   expect_error(run_meshseq({"info", "-i", dir.file("trunc.pc2"), "--mesh", dir.file("two.obj")}),
                "trunc.pc2: truncated");
   expect_error(run_meshseq({"info", "-i", dir.file("x.msq")}), "x.msq: cannot open");
@@ -212,8 +206,8 @@ TEST(Cli, PolygonsAreTriangulatedWithOneNote) {
   CommandResult r = run_meshseq({"info", "-i", dir.file("quad.obj"), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["faces"], 2);
-  EXPECT_EQ(r.err, "meshseq: note: " + dir.file("quad.obj") +
-                       ": 1 polygon of more than 3 vertices triangulated as fans\n");
+  EXPECT_EQ(r.err,
+            "meshseq: note: " + dir.file("quad.obj") + ": 1 polygon of more than 3 vertices triangulated as fans\n");
 }
 
 }  // namespace

@@ -41,18 +41,15 @@ std::optional<uint64_t> checked_mul(uint64_t a, uint64_t b);
 // The connectivity of a point cache from options.mesh_path (nullopt when
 // there is none). `cache_path` and `vertex_count` are the cache's, for the
 // mismatch message.
-StatusOr<std::optional<Connectivity>> load_mesh_connectivity(const SourceOptions& options,
-                                                             uint32_t vertex_count,
+StatusOr<std::optional<Connectivity>> load_mesh_connectivity(const SourceOptions& options, uint32_t vertex_count,
                                                              const std::string& cache_path);
 
 // The note for OBJ polygons split into triangles.
 std::string polygons_note(const std::string& path, uint64_t polygons);
 
 // Float arrays stored in a given byte order (PC2: little, MDD: big endian).
-Status read_floats_at(const InputFile& file, uint64_t offset, std::span<float> out,
-                      std::endian order);
-Status write_floats(AtomicOutput& out, std::span<const float> values, std::endian order,
-                    std::vector<uint8_t>* scratch);
+Status read_floats_at(const InputFile& file, uint64_t offset, std::span<float> out, std::endian order);
+Status write_floats(AtomicOutput& out, std::span<const float> values, std::endian order, std::vector<uint8_t>* scratch);
 
 // A point cache (PC2, MDD): frames of float32 x y z stored back to back in
 // one byte order from `first_frame_offset`; read_frame() preads one frame.
@@ -98,36 +95,25 @@ class PointCacheSink final : public FrameSink {
 };
 
 // Readers.
-StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
-                                                        const SourceOptions& options);
-StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
-                                                        const SourceOptions& options);
-StatusOr<std::unique_ptr<FormatSource>> open_obj_source(const std::string& path,
-                                                        const SourceOptions& options);
-StatusOr<std::unique_ptr<FormatSource>> open_obj_sequence_source(const std::string& path,
-                                                                 const SourceOptions& options);
+StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path, const SourceOptions& options);
+StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path, const SourceOptions& options);
+StatusOr<std::unique_ptr<FormatSource>> open_obj_source(const std::string& path, const SourceOptions& options);
+StatusOr<std::unique_ptr<FormatSource>> open_obj_sequence_source(const std::string& path, const SourceOptions& options);
 StatusOr<std::unique_ptr<FormatSource>> open_gltf_source(const std::string& path, bool binary,
                                                          const SourceOptions& options);
 
 // Writers. `connectivity` may be nullptr (the OBJ and glTF writers refuse).
-StatusOr<std::unique_ptr<FrameSink>> open_pc2_sink(const std::string& path,
-                                                   const SequenceInfo& info,
+StatusOr<std::unique_ptr<FrameSink>> open_pc2_sink(const std::string& path, const SequenceInfo& info,
                                                    const SinkOptions& options);
-StatusOr<std::unique_ptr<FrameSink>> open_mdd_sink(const std::string& path,
-                                                   const SequenceInfo& info,
+StatusOr<std::unique_ptr<FrameSink>> open_mdd_sink(const std::string& path, const SequenceInfo& info,
                                                    const SinkOptions& options);
-StatusOr<std::unique_ptr<FrameSink>> open_obj_sink(const std::string& path,
-                                                   const SequenceInfo& info,
-                                                   const Connectivity* connectivity,
-                                                   const SinkOptions& options);
-StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& path,
-                                                            const SequenceInfo& info,
+StatusOr<std::unique_ptr<FrameSink>> open_obj_sink(const std::string& path, const SequenceInfo& info,
+                                                   const Connectivity* connectivity, const SinkOptions& options);
+StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& path, const SequenceInfo& info,
                                                             const Connectivity* connectivity,
                                                             const SinkOptions& options);
-StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, bool binary,
-                                                    const SequenceInfo& info,
-                                                    const Connectivity* connectivity,
-                                                    const SinkOptions& options);
+StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, bool binary, const SequenceInfo& info,
+                                                    const Connectivity* connectivity, const SinkOptions& options);
 
 // True when `path` holds one printf integer conversion (%d, %4d, %04d) and
 // so names an OBJ sequence by pattern.

@@ -17,12 +17,10 @@
 
 namespace meshseq::io::internal {
 
-StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
-                                                        const SourceOptions& options) {
+StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path, const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
   if (file.size() < 8) {
-    return Truncated("{}: truncated: an MDD header needs 8 bytes, the file has {}", path,
-                     file.size());
+    return Truncated("{}: truncated: an MDD header needs 8 bytes, the file has {}", path, file.size());
   }
   uint8_t header[8];
   MESHSEQ_RETURN_IF_ERROR(file.read_at(0, header));
@@ -34,8 +32,8 @@ StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
   // Counts are checked against the file size before anything is allocated.
   const uint64_t times_end = 8 + uint64_t{4} * static_cast<uint64_t>(frames);
   if (times_end > file.size()) {
-    return Truncated("{}: truncated: {} frame times need {} bytes at offset 8, the file has {}",
-                     path, frames, times_end - 8, file.size());
+    return Truncated("{}: truncated: {} frame times need {} bytes at offset 8, the file has {}", path, frames,
+                     times_end - 8, file.size());
   }
   const uint64_t frame_bytes = uint64_t{12} * static_cast<uint64_t>(vertices);
   const std::optional<uint64_t> body = checked_mul(frame_bytes, static_cast<uint64_t>(frames));
@@ -45,8 +43,8 @@ StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
     return Truncated(
         "{}: truncated: the header promises {} frames of {} vertices ({} bytes of positions "
         "after offset {}), the file has {} (frame {} is incomplete)",
-        path, frames, vertices, body ? fmt::format("{}", *body) : std::string("more than 2^64"),
-        times_end, rest, rest / frame_bytes);
+        path, frames, vertices, body ? fmt::format("{}", *body) : std::string("more than 2^64"), times_end, rest,
+        rest / frame_bytes);
   }
   if (*body == rest) {
     first_frame_offset = times_end;
@@ -67,16 +65,15 @@ StatusOr<std::unique_ptr<FormatSource>> open_mdd_source(const std::string& path,
   info.start_time = !times.empty() && std::isfinite(times[0]) ? times[0] : 0.0;
   MESHSEQ_ASSIGN_OR_RETURN(std::optional<Connectivity> connectivity,
                            load_mesh_connectivity(options, info.vertex_count, path));
-  return std::unique_ptr<FormatSource>(std::make_unique<PointCacheSource>(
-      std::move(file), info, first_frame_offset, std::endian::big, std::move(connectivity)));
+  return std::unique_ptr<FormatSource>(std::make_unique<PointCacheSource>(std::move(file), info, first_frame_offset,
+                                                                          std::endian::big, std::move(connectivity)));
 }
 
-StatusOr<std::unique_ptr<FrameSink>> open_mdd_sink(const std::string& path,
-                                                   const SequenceInfo& info,
+StatusOr<std::unique_ptr<FrameSink>> open_mdd_sink(const std::string& path, const SequenceInfo& info,
                                                    const SinkOptions& options) {
   if (info.frame_count > INT32_MAX || info.vertex_count > INT32_MAX) {
-    return LimitExceeded("{}: {} frames of {} vertices do not fit MDD's int32 counts", path,
-                         info.frame_count, info.vertex_count);
+    return LimitExceeded("{}: {} frames of {} vertices do not fit MDD's int32 counts", path, info.frame_count,
+                         info.vertex_count);
   }
   MESHSEQ_ASSIGN_OR_RETURN(AtomicOutput out, AtomicOutput::create(path, options.overwrite));
   // Times in seconds from 0, as Blender writes them (frame / fps).

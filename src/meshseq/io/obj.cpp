@@ -16,9 +16,7 @@ namespace meshseq::io {
 
 namespace {
 
-inline bool is_blank(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
-}
+inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 inline const char* skip_blank(const char* p, const char* end) {
   while (p < end && is_blank(*p)) ++p;
   return p;
@@ -43,8 +41,7 @@ class ObjParser {
     if (text.starts_with("\xEF\xBB\xBF")) p += 3;  // a UTF-8 byte order mark
     while (p < end) {
       ++line_;
-      const char* eol =
-          static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
+      const char* eol = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
       if (!eol) eol = end;
       const char* q = skip_blank(p, eol);
       if (q < eol && (q + 1 == eol || is_blank(q[1]))) {
@@ -123,8 +120,7 @@ class ObjParser {
       } else if (index < 0) {
         const uint64_t back = uint64_t{0} - static_cast<uint64_t>(index);
         if (back > have) {
-          return Corrupt("{}: line {}: relative index {} but only {} vertices precede it", name_,
-                         line_, index, have);
+          return Corrupt("{}: line {}: relative index {} but only {} vertices precede it", name_, line_, index, have);
         }
         v = have - back;
       } else {
@@ -134,8 +130,7 @@ class ObjParser {
       p = end;
     }
     if (corners_.size() < 3) {
-      return Corrupt("{}: line {}: face with {} vertices (a face needs at least 3)", name_, line_,
-                     corners_.size());
+      return Corrupt("{}: line {}: face with {} vertices (a face needs at least 3)", name_, line_, corners_.size());
     }
     for (size_t i = 1; i + 1 < corners_.size(); ++i) {
       mesh_->triangles.push_back({corners_[0], corners_[i], corners_[i + 1]});
@@ -150,8 +145,8 @@ class ObjParser {
       return LimitExceeded("{}: {} vertices, more than 2^32 - 1", name_, count);
     }
     if (max_index_ > count) {
-      return Corrupt("{}: line {}: face references vertex {} but the file has {} vertices", name_,
-                     max_index_line_, max_index_, count);
+      return Corrupt("{}: line {}: face references vertex {} but the file has {} vertices", name_, max_index_line_,
+                     max_index_, count);
     }
     return {};
   }
@@ -179,8 +174,8 @@ Status read_obj_file(const std::string& path, ObjMesh* mesh) {
   return parse_obj(text, path, mesh);
 }
 
-void append_obj_text(std::span<const float> xyz, const Connectivity& connectivity,
-                     std::string_view header, std::string* out) {
+void append_obj_text(std::span<const float> xyz, const Connectivity& connectivity, std::string_view header,
+                     std::string* out) {
   auto it = std::back_inserter(*out);
   if (!header.empty()) fmt::format_to(it, "# {}\n", header);
   // fmt prints a float as the shortest decimal that reads back as the same
@@ -196,8 +191,8 @@ void append_obj_text(std::span<const float> xyz, const Connectivity& connectivit
 namespace internal {
 
 std::string polygons_note(const std::string& path, uint64_t polygons) {
-  return fmt::format("{}: {} polygon{} of more than 3 vertices triangulated as fans", path,
-                     polygons, polygons == 1 ? "" : "s");
+  return fmt::format("{}: {} polygon{} of more than 3 vertices triangulated as fans", path, polygons,
+                     polygons == 1 ? "" : "s");
 }
 
 namespace {
@@ -230,8 +225,7 @@ class ObjFileSource final : public FormatSource {
 
 class ObjFileSink final : public FrameSink {
  public:
-  ObjFileSink(AtomicOutput out, const Connectivity& connectivity)
-      : out_(std::move(out)), connectivity_(connectivity) {}
+  ObjFileSink(AtomicOutput out, const Connectivity& connectivity) : out_(std::move(out)), connectivity_(connectivity) {}
 
   Status write_frame(std::span<const float> xyz) override {
     if (written_ != 0) return InvalidArgument("{}: a .obj holds one frame", out_.path());
@@ -241,8 +235,8 @@ class ObjFileSink final : public FrameSink {
     }
     std::string text;
     append_obj_text(xyz, connectivity_,
-                    fmt::format("meshseq {}: {} vertices, {} triangles", kVersionString,
-                                connectivity_.vertex_count, connectivity_.triangles.size()),
+                    fmt::format("meshseq {}: {} vertices, {} triangles", kVersionString, connectivity_.vertex_count,
+                                connectivity_.triangles.size()),
                     &text);
     ++written_;
     return out_.write(text.data(), text.size());
@@ -260,15 +254,14 @@ class ObjFileSink final : public FrameSink {
 
 }  // namespace
 
-StatusOr<std::optional<Connectivity>> load_mesh_connectivity(const SourceOptions& options,
-                                                             uint32_t vertex_count,
+StatusOr<std::optional<Connectivity>> load_mesh_connectivity(const SourceOptions& options, uint32_t vertex_count,
                                                              const std::string& cache_path) {
   if (options.mesh_path.empty()) return std::optional<Connectivity>();
   ObjMesh mesh;
   MESHSEQ_RETURN_IF_ERROR(read_obj_file(options.mesh_path, &mesh));
   if (mesh.vertex_count() != vertex_count) {
-    return InvalidArgument("{}: the mesh has {} vertices but {} has {} per frame",
-                           options.mesh_path, mesh.vertex_count(), cache_path, vertex_count);
+    return InvalidArgument("{}: the mesh has {} vertices but {} has {} per frame", options.mesh_path,
+                           mesh.vertex_count(), cache_path, vertex_count);
   }
   if (mesh.polygons_triangulated) {
     emit_note(options, polygons_note(options.mesh_path, mesh.polygons_triangulated));
@@ -279,24 +272,20 @@ StatusOr<std::optional<Connectivity>> load_mesh_connectivity(const SourceOptions
   return std::optional<Connectivity>(std::move(c));
 }
 
-StatusOr<std::unique_ptr<FormatSource>> open_obj_source(const std::string& path,
-                                                        const SourceOptions& options) {
+StatusOr<std::unique_ptr<FormatSource>> open_obj_source(const std::string& path, const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_file(path));
   ObjMesh mesh;
-  MESHSEQ_RETURN_IF_ERROR(parse_obj(
-      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path, &mesh));
+  MESHSEQ_RETURN_IF_ERROR(
+      parse_obj(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), path, &mesh));
   if (mesh.positions.empty()) return Corrupt("{}: no vertices ('v' lines): not an OBJ file?", path);
   if (mesh.polygons_triangulated) {
     emit_note(options, polygons_note(path, mesh.polygons_triangulated));
   }
-  return std::unique_ptr<FormatSource>(
-      std::make_unique<ObjFileSource>(path, std::move(mesh), bytes.size()));
+  return std::unique_ptr<FormatSource>(std::make_unique<ObjFileSource>(path, std::move(mesh), bytes.size()));
 }
 
-StatusOr<std::unique_ptr<FrameSink>> open_obj_sink(const std::string& path,
-                                                   const SequenceInfo& info,
-                                                   const Connectivity* connectivity,
-                                                   const SinkOptions& options) {
+StatusOr<std::unique_ptr<FrameSink>> open_obj_sink(const std::string& path, const SequenceInfo& info,
+                                                   const Connectivity* connectivity, const SinkOptions& options) {
   if (!connectivity) {
     return InvalidArgument("{}: OBJ output needs faces: give the connectivity with --mesh", path);
   }

@@ -35,7 +35,7 @@ Status read_obj_file(const std::string& path, ObjMesh* mesh);
 
 // Appends the OBJ text of one frame: a comment line `header` (if not empty),
 // one `v` line per vertex, one `f` line per triangle (1-based).
-void append_obj_text(std::span<const float> xyz, const Connectivity& connectivity,
-                     std::string_view header, std::string* out);
+void append_obj_text(std::span<const float> xyz, const Connectivity& connectivity, std::string_view header,
+                     std::string* out);
 
 }  // namespace meshseq::io

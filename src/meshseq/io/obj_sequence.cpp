@@ -134,30 +134,27 @@ Status list_folder(const std::string& dir, std::vector<std::string>* files) {
   return {};
 }
 
-Status list_pattern(const std::string& path, const FramePattern& pattern,
-                    std::optional<uint32_t> start_number, std::vector<std::string>* files) {
+Status list_pattern(const std::string& path, const FramePattern& pattern, std::optional<uint32_t> start_number,
+                    std::vector<std::string>* files) {
   uint64_t start = 0;
   if (start_number) {
     start = *start_number;
     if (!is_file(pattern.name(start))) {
-      return IoError("{}: the first frame {} does not exist (start number {})", path,
-                     pattern.name(start), start);
+      return IoError("{}: the first frame {} does not exist (start number {})", path, pattern.name(start), start);
     }
   } else if (is_file(pattern.name(0))) {
     start = 0;
   } else if (is_file(pattern.name(1))) {
     start = 1;
   } else {
-    return IoError("{}: no frame files: neither {} nor {} exists", path, pattern.name(0),
-                   pattern.name(1));
+    return IoError("{}: no frame files: neither {} nor {} exists", path, pattern.name(0), pattern.name(1));
   }
   for (uint64_t n = start; n <= UINT32_MAX; ++n) {
     std::string name = pattern.name(n);
     if (!is_file(name)) {
       // A missing frame followed by more frames is a gap, not the end.
       if (is_file(pattern.name(n + 1))) {
-        return IoError("{}: frame file {} is missing but {} exists", path, name,
-                       pattern.name(n + 1));
+        return IoError("{}: frame file {} is missing but {} exists", path, name, pattern.name(n + 1));
       }
       break;
     }
@@ -191,14 +188,14 @@ class ObjSequenceSource final : public FormatSource {
     const std::string& file = files_[index];
     MESHSEQ_RETURN_IF_ERROR(read_obj_file(file, &scratch_));
     if (scratch_.vertex_count() != info_.vertex_count) {
-      return Corrupt("{} (frame {}): {} vertices, but the first frame {} has {}", file, index,
-                     scratch_.vertex_count(), files_[0], info_.vertex_count);
+      return Corrupt("{} (frame {}): {} vertices, but the first frame {} has {}", file, index, scratch_.vertex_count(),
+                     files_[0], info_.vertex_count);
     }
     const auto& mine = scratch_.triangles;
     const auto& first = connectivity_.triangles;
     if (mine.size() != first.size()) {
-      return Corrupt("{} (frame {}): {} triangles, but the first frame {} has {}", file, index,
-                     mine.size(), files_[0], first.size());
+      return Corrupt("{} (frame {}): {} triangles, but the first frame {} has {}", file, index, mine.size(), files_[0],
+                     first.size());
     }
     auto diff = std::mismatch(mine.begin(), mine.end(), first.begin());
     if (diff.first != mine.end()) {
@@ -207,9 +204,8 @@ class ObjSequenceSource final : public FormatSource {
       return Corrupt(
           "{} (frame {}): faces differ from the first frame {}: triangle {} is {} {} {} there, "
           "{} {} {} here",
-          file, index, files_[0], diff.first - mine.begin() + 1, uint64_t{b[0]} + 1,
-          uint64_t{b[1]} + 1, uint64_t{b[2]} + 1, uint64_t{a[0]} + 1, uint64_t{a[1]} + 1,
-          uint64_t{a[2]} + 1);
+          file, index, files_[0], diff.first - mine.begin() + 1, uint64_t{b[0]} + 1, uint64_t{b[1]} + 1,
+          uint64_t{b[2]} + 1, uint64_t{a[0]} + 1, uint64_t{a[1]} + 1, uint64_t{a[2]} + 1);
     }
     std::copy(scratch_.positions.begin(), scratch_.positions.end(), xyz.begin());
     return {};
@@ -294,19 +290,16 @@ class ObjSequenceSink final : public FrameSink {
 
   Status write_frame(std::span<const float> xyz) override {
     if (written_ >= info_.frame_count) {
-      return InvalidArgument("{}: more than the {} frames announced", plan_.target,
-                             info_.frame_count);
+      return InvalidArgument("{}: more than the {} frames announced", plan_.target, info_.frame_count);
     }
     if (xyz.size() != info_.floats_per_frame()) {
-      return InvalidArgument("{}: frame of {} floats, need {}", plan_.target, xyz.size(),
-                             info_.floats_per_frame());
+      return InvalidArgument("{}: frame of {} floats, need {}", plan_.target, xyz.size(), info_.floats_per_frame());
     }
     const std::string& final_path = plan_.final_paths[written_];
     text_.clear();
     append_obj_text(xyz, connectivity_,
-                    fmt::format("meshseq {}: frame {} of {}, {} vertices, {} triangles",
-                                kVersionString, written_, info_.frame_count, info_.vertex_count,
-                                connectivity_.triangles.size()),
+                    fmt::format("meshseq {}: frame {} of {}, {} vertices, {} triangles", kVersionString, written_,
+                                info_.frame_count, info_.vertex_count, connectivity_.triangles.size()),
                     &text_);
     MESHSEQ_ASSIGN_OR_RETURN(AtomicOutput out, AtomicOutput::create(staged(final_path), false));
     MESHSEQ_RETURN_IF_ERROR(out.write(text_.data(), text_.size()));
@@ -317,13 +310,11 @@ class ObjSequenceSink final : public FrameSink {
 
   Status finish() override {
     if (written_ != info_.frame_count) {
-      return InvalidArgument("{}: {} frames written, {} announced", plan_.target, written_,
-                             info_.frame_count);
+      return InvalidArgument("{}: {} frames written, {} announced", plan_.target, written_, info_.frame_count);
     }
     if (plan_.kind == Kind::kNewFolder) {
       if (std::rename(plan_.staging.c_str(), plan_.target.c_str()) != 0) {
-        return IoError("{}: cannot move the frames into place: {}", plan_.target,
-                       std::strerror(errno));
+        return IoError("{}: cannot move the frames into place: {}", plan_.target, std::strerror(errno));
       }
       finished_ = true;
       return {};
@@ -358,8 +349,7 @@ class ObjSequenceSink final : public FrameSink {
       std::set<std::string> mine(plan_.final_paths.begin(), plan_.final_paths.end());
       std::vector<fs::path> stale;
       // increment(ec), not ++: a folder that changes under us must not throw.
-      for (fs::directory_iterator it(plan_.target, ec); !ec && it != fs::directory_iterator();
-           it.increment(ec)) {
+      for (fs::directory_iterator it(plan_.target, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
         if (has_obj_extension(it->path()) && !mine.count(it->path().string())) {
           stale.push_back(it->path());
         }
@@ -369,8 +359,7 @@ class ObjSequenceSink final : public FrameSink {
     }
     const FramePattern& pattern = *plan_.pattern;
     for (uint64_t n = 0; n < plan_.start_number; ++n) fs::remove(pattern.name(n), ec);
-    for (uint64_t n = uint64_t{plan_.start_number} + info_.frame_count;
-         fs::remove(pattern.name(n), ec); ++n) {
+    for (uint64_t n = uint64_t{plan_.start_number} + info_.frame_count; fs::remove(pattern.name(n), ec); ++n) {
     }
     return {};
   }
@@ -385,8 +374,7 @@ class ObjSequenceSink final : public FrameSink {
 
 // The names a pattern output of `frames` frames would touch: its frames and
 // any frames of an older sequence before or after them.
-Status refuse_existing_pattern(const std::string& path, const FramePattern& pattern, uint64_t start,
-                               uint64_t frames) {
+Status refuse_existing_pattern(const std::string& path, const FramePattern& pattern, uint64_t start, uint64_t frames) {
   for (uint64_t n = 0; n <= start + frames; ++n) {
     if (path_exists(pattern.name(n))) {
       return InvalidArgument("{}: output exists: {} (use -y to overwrite)", path, pattern.name(n));
@@ -436,11 +424,9 @@ StatusOr<std::unique_ptr<FormatSource>> open_obj_sequence_source(const std::stri
     return Corrupt("{}: no vertices ('v' lines): not an OBJ file?", files[0]);
   }
   if (first.polygons_triangulated) {
-    emit_note(options,
-              polygons_note(files[0], first.polygons_triangulated) + " (the same in every frame)");
+    emit_note(options, polygons_note(files[0], first.polygons_triangulated) + " (the same in every frame)");
   }
-  return std::unique_ptr<FormatSource>(
-      std::make_unique<ObjSequenceSource>(std::move(files), bytes, std::move(first)));
+  return std::unique_ptr<FormatSource>(std::make_unique<ObjSequenceSource>(std::move(files), bytes, std::move(first)));
 }
 
 Status check_obj_sequence_sink_path(const std::string& path, const SinkOptions& options) {
@@ -448,8 +434,7 @@ Status check_obj_sequence_sink_path(const std::string& path, const SinkOptions& 
     if (options.overwrite) return {};
     for (uint64_t n : {uint64_t{0}, uint64_t{1}, uint64_t{options.start_number}}) {
       if (path_exists(pattern->name(n))) {
-        return InvalidArgument("{}: output exists: {} (use -y to overwrite)", path,
-                               pattern->name(n));
+        return InvalidArgument("{}: output exists: {} (use -y to overwrite)", path, pattern->name(n));
       }
     }
     return {};
@@ -457,8 +442,7 @@ Status check_obj_sequence_sink_path(const std::string& path, const SinkOptions& 
   return refuse_existing_folder(strip_trailing_slashes(path), options.overwrite);
 }
 
-StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& path,
-                                                            const SequenceInfo& info,
+StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& path, const SequenceInfo& info,
                                                             const Connectivity* connectivity,
                                                             const SinkOptions& options) {
   if (!connectivity) {
@@ -476,8 +460,7 @@ StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& p
     plan.kind = ObjSequenceSink::Kind::kPattern;
     plan.target = path;
     if (!options.overwrite) {
-      MESHSEQ_RETURN_IF_ERROR(
-          refuse_existing_pattern(path, *plan.pattern, start, info.frame_count));
+      MESHSEQ_RETURN_IF_ERROR(refuse_existing_pattern(path, *plan.pattern, start, info.frame_count));
     }
     const std::string first = plan.pattern->name(start);
     parent = parent_of(first);
@@ -489,14 +472,12 @@ StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& p
       plan.final_paths.push_back(std::move(name));
     }
     MESHSEQ_RETURN_IF_ERROR(create_folders(parent, &plan.created));
-    MESHSEQ_ASSIGN_OR_RETURN(plan.staging,
-                             make_staging_dir(parent, fs::path(first).filename().string()));
+    MESHSEQ_ASSIGN_OR_RETURN(plan.staging, make_staging_dir(parent, fs::path(first).filename().string()));
   } else {
     plan.target = strip_trailing_slashes(path);
     MESHSEQ_RETURN_IF_ERROR(refuse_existing_folder(plan.target, options.overwrite));
     for (uint64_t k = 0; k < info.frame_count; ++k) {
-      plan.final_paths.push_back(
-          (fs::path(plan.target) / fmt::format("frame_{:04d}.obj", start + k)).string());
+      plan.final_paths.push_back((fs::path(plan.target) / fmt::format("frame_{:04d}.obj", start + k)).string());
     }
     std::error_code ec;
     if (fs::is_directory(plan.target, ec)) {
@@ -506,8 +487,7 @@ StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& p
       plan.kind = ObjSequenceSink::Kind::kNewFolder;
       parent = parent_of(plan.target);
       MESHSEQ_RETURN_IF_ERROR(create_folders(parent, &plan.created));
-      MESHSEQ_ASSIGN_OR_RETURN(plan.staging,
-                               make_staging_dir(parent, fs::path(plan.target).filename().string()));
+      MESHSEQ_ASSIGN_OR_RETURN(plan.staging, make_staging_dir(parent, fs::path(plan.target).filename().string()));
       // The staging folder becomes the output folder: mkdtemp made it 0700,
       // give it the usual permissions (0777 & ~umask).
       const mode_t mask = ::umask(0);
@@ -515,8 +495,7 @@ StatusOr<std::unique_ptr<FrameSink>> open_obj_sequence_sink(const std::string& p
       ::chmod(plan.staging.c_str(), 0777 & ~mask);
     }
   }
-  return std::unique_ptr<FrameSink>(
-      std::make_unique<ObjSequenceSink>(std::move(plan), info, *connectivity));
+  return std::unique_ptr<FrameSink>(std::make_unique<ObjSequenceSink>(std::move(plan), info, *connectivity));
 }
 
 }  // namespace meshseq::io::internal

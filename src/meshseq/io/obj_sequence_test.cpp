@@ -15,9 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::TempDir;
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
+void write_text(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 // A triangle whose first x coordinate is `x`, so frames can be told apart.
 std::string triangle(float x, const char* faces = "f 1 2 3\n") {
@@ -79,8 +77,7 @@ TEST(ObjSequence, PatternCountsUpFromZeroOrOneOrTheStartNumber) {
   o.start_number = 7;
   auto missing = open_source(pattern, o);
   ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.status().message().find("f_0007.obj does not exist (start number 7)"),
-            std::string::npos)
+  EXPECT_NE(missing.status().message().find("f_0007.obj does not exist (start number 7)"), std::string::npos)
       << missing.status().message();
 }
 
@@ -90,8 +87,7 @@ TEST(ObjSequence, AGapInThePatternIsAnError) {
   write_text(dir.file("f3.obj"), triangle(3));
   auto source = open_source(dir.file("f%d.obj"));
   ASSERT_FALSE(source.ok());
-  EXPECT_NE(source.status().message().find("f2.obj is missing but"), std::string::npos)
-      << source.status().message();
+  EXPECT_NE(source.status().message().find("f2.obj is missing but"), std::string::npos) << source.status().message();
 }
 
 TEST(ObjSequence, EveryFrameMustMatchTheFirst) {
@@ -104,9 +100,7 @@ TEST(ObjSequence, EveryFrameMustMatchTheFirst) {
   std::vector<float> frame(9);
   Status s = (*vertices)->read_frame(1, frame);
   EXPECT_EQ(s.code(), StatusCode::kCorrupt);
-  EXPECT_NE(s.message().find("a2.obj (frame 1): 4 vertices, but the first frame"),
-            std::string::npos)
-      << s.message();
+  EXPECT_NE(s.message().find("a2.obj (frame 1): 4 vertices, but the first frame"), std::string::npos) << s.message();
 
   fs::create_directory(dir.file("f"));
   write_text(dir.file("f/a1.obj"), triangle(1));
@@ -114,9 +108,7 @@ TEST(ObjSequence, EveryFrameMustMatchTheFirst) {
   auto faces = open_source(dir.file("f"));
   ASSERT_TRUE(faces.ok());
   s = (*faces)->read_frame(1, frame);
-  EXPECT_NE(s.message().find("a2.obj (frame 1): faces differ from the first frame"),
-            std::string::npos)
-      << s.message();
+  EXPECT_NE(s.message().find("a2.obj (frame 1): faces differ from the first frame"), std::string::npos) << s.message();
   EXPECT_NE(s.message().find("triangle 1 is 1 2 3 there, 1 3 2 here"), std::string::npos);
 }
 
@@ -154,8 +146,7 @@ TEST(ObjSequenceWriter, FolderAndPatternRoundTripBitExact) {
   Sequence s = testing::make_wave_sequence(6, 5, 4);
   ASSERT_TRUE(write_sequence(s, dir.file("new/deeper/")).ok());
   EXPECT_EQ(names_in(dir.file("new/deeper")),
-            (std::vector<std::string>{"frame_0001.obj", "frame_0002.obj", "frame_0003.obj",
-                                      "frame_0004.obj"}));
+            (std::vector<std::string>{"frame_0001.obj", "frame_0002.obj", "frame_0003.obj", "frame_0004.obj"}));
   auto folder = open_source(dir.file("new/deeper"));
   ASSERT_TRUE(folder.ok());
   expect_same(s, **folder);
@@ -224,8 +215,7 @@ TEST(ObjSequenceWriter, NeedsFacesAndOneFramePerSingleObj) {
   EXPECT_NE(no_faces.status().message().find("needs faces"), std::string::npos);
   auto single = open_sink(dir.file("one.obj"), s.info, &s.connectivity);
   ASSERT_FALSE(single.ok());
-  EXPECT_NE(single.status().message().find("holds one frame but the sequence has 2"),
-            std::string::npos);
+  EXPECT_NE(single.status().message().find("holds one frame but the sequence has 2"), std::string::npos);
 }
 
 }  // namespace

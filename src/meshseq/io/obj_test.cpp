@@ -41,8 +41,7 @@ TEST(ObjParse, ReadsEveryFaceSyntaxAndSkipsTheRest) {
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(mesh.vertex_count(), 4u);
   EXPECT_EQ(mesh.positions, (std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}));
-  std::vector<Triangle> want{{0, 1, 2}, {0, 1, 2}, {0, 2, 3}, {0, 1, 2},
-                             {0, 1, 2}, {0, 1, 2}, {0, 2, 3}};
+  std::vector<Triangle> want{{0, 1, 2}, {0, 1, 2}, {0, 2, 3}, {0, 1, 2}, {0, 1, 2}, {0, 1, 2}, {0, 2, 3}};
   EXPECT_EQ(mesh.triangles, want);
   EXPECT_EQ(mesh.polygons_triangulated, 1u);
 }
@@ -55,8 +54,7 @@ TEST(ObjParse, SkipsAByteOrderMark) {
 
 TEST(ObjParse, RelativeIndicesCountFromTheVerticesSoFar) {
   ObjMesh mesh;
-  ASSERT_TRUE(
-      parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 5 5 5\nf -1 -2 -3\n", "t", &mesh).ok());
+  ASSERT_TRUE(parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 5 5 5\nf -1 -2 -3\n", "t", &mesh).ok());
   EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {3, 2, 1}}));
 }
 
@@ -65,8 +63,7 @@ TEST(ObjParse, RoundsDecimalTextOnceToTheNearestFloat) {
   // text is a hair above it, so the nearest float is 1 + 2^-23. Going through
   // double first would land exactly on the midpoint and round to even: 1.0.
   ObjMesh mesh;
-  ASSERT_TRUE(
-      parse_obj("v 1.00000005960464477539062500001 0.26256031800000001 -1e-3\n", "t", &mesh).ok());
+  ASSERT_TRUE(parse_obj("v 1.00000005960464477539062500001 0.26256031800000001 -1e-3\n", "t", &mesh).ok());
   EXPECT_EQ(mesh.positions[0], std::nextafter(1.0f, 2.0f));
   EXPECT_EQ(mesh.positions[1], 0.262560318f);
   EXPECT_EQ(mesh.positions[2], -0.001f);
@@ -75,8 +72,7 @@ TEST(ObjParse, RoundsDecimalTextOnceToTheNearestFloat) {
 TEST(ObjParse, WrittenTextReadsBackBitExact) {
   // Random finite bit patterns (subnormals included) plus the awkward ones.
   std::mt19937 rng(7);
-  std::vector<float> xyz{0.0f, -0.0f,    1e-45f,      -1.17549435e-38f, 3.40282347e38f,
-                         0.1f, 1.0f / 3, 16777217.0f, -2.5e-20f};
+  std::vector<float> xyz{0.0f, -0.0f, 1e-45f, -1.17549435e-38f, 3.40282347e38f, 0.1f, 1.0f / 3, 16777217.0f, -2.5e-20f};
   while (xyz.size() < 3000) {
     uint32_t u = rng();
     float f;
@@ -117,19 +113,17 @@ TEST_P(ObjParseErrors, NameTheLine) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, ObjParseErrors,
-    ::testing::Values(
-        BadObj{"MissingVertex", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
-               "line 4: face references vertex 4 but the file has 3 vertices"},
-        BadObj{"IndexZero", "v 0 0 0\nf 0 1 1\n", "line 2: vertex index 0"},
-        BadObj{"RelativeTooFar", "v 0 0 0\nv 0 0 0\nf -1 -2 -3\n",
-               "line 3: relative index -3 but only 2"},
-        BadObj{"BadCoordinate", "v 0 0 0\nv 1 x 0\n", "line 2: bad coordinate 'x'"},
-        BadObj{"TrailingGarbage", "v 0 0 0\nv 1 2.5q 0\n", "line 2: bad coordinate '2.5q'"},
-        BadObj{"TwoCoordinates", "v 1 2\n", "line 1: 'v' needs 3 coordinates, found 2"},
-        BadObj{"OutOfRange", "v 1e39 0 0\n",
-               "line 1: coordinate '1e39' is outside the float32 range"},
-        BadObj{"TwoCornerFace", "v 0 0 0\nv 0 0 0\nf 1 2\n", "line 3: face with 2 vertices"},
-        BadObj{"BadIndex", "v 0 0 0\nf a b c\n", "line 2: bad vertex index 'a'"}),
+    ::testing::Values(BadObj{"MissingVertex", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
+                             "line 4: face references vertex 4 but the file has 3 vertices"},
+                      BadObj{"IndexZero", "v 0 0 0\nf 0 1 1\n", "line 2: vertex index 0"},
+                      BadObj{"RelativeTooFar", "v 0 0 0\nv 0 0 0\nf -1 -2 -3\n",
+                             "line 3: relative index -3 but only 2"},
+                      BadObj{"BadCoordinate", "v 0 0 0\nv 1 x 0\n", "line 2: bad coordinate 'x'"},
+                      BadObj{"TrailingGarbage", "v 0 0 0\nv 1 2.5q 0\n", "line 2: bad coordinate '2.5q'"},
+                      BadObj{"TwoCoordinates", "v 1 2\n", "line 1: 'v' needs 3 coordinates, found 2"},
+                      BadObj{"OutOfRange", "v 1e39 0 0\n", "line 1: coordinate '1e39' is outside the float32 range"},
+                      BadObj{"TwoCornerFace", "v 0 0 0\nv 0 0 0\nf 1 2\n", "line 3: face with 2 vertices"},
+                      BadObj{"BadIndex", "v 0 0 0\nf a b c\n", "line 2: bad vertex index 'a'"}),
     [](const ::testing::TestParamInfo<BadObj>& p) { return std::string(p.param.name); });
 
 TEST(ObjParse, UnderflowIsZeroNotAnError) {

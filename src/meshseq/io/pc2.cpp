@@ -23,12 +23,10 @@ constexpr uint64_t kHeaderBytes = 32;
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
-                                                        const SourceOptions& options) {
+StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path, const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
   if (file.size() < kHeaderBytes) {
-    return Truncated("{}: truncated: a PC2 header needs {} bytes, the file has {}", path,
-                     kHeaderBytes, file.size());
+    return Truncated("{}: truncated: a PC2 header needs {} bytes, the file has {}", path, kHeaderBytes, file.size());
   }
   uint8_t header[kHeaderBytes];
   MESHSEQ_RETURN_IF_ERROR(file.read_at(0, header));
@@ -39,11 +37,10 @@ StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
   int32_t version = 0, points = 0, samples = 0;
   float start_frame = 0, sample_rate = 0;
   // Cannot fail: the reader holds exactly these 20 bytes.
-  (void)(r.read_le(&version) && r.read_le(&points) && r.read_le(&start_frame) &&
-         r.read_le(&sample_rate) && r.read_le(&samples));
+  (void)(r.read_le(&version) && r.read_le(&points) && r.read_le(&start_frame) && r.read_le(&sample_rate) &&
+         r.read_le(&samples));
   if (version != 1) {
-    return Unsupported("{}: PC2 version {} at offset 12 (only version 1 is defined)", path,
-                       version);
+    return Unsupported("{}: PC2 version {} at offset 12 (only version 1 is defined)", path, version);
   }
   if (points < 0) return Corrupt("{}: negative vertex count {} at offset 16", path, points);
   if (samples < 0) return Corrupt("{}: negative frame count {} at offset 28", path, samples);
@@ -54,9 +51,8 @@ StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
     return Truncated(
         "{}: truncated: the header promises {} frames of {} vertices ({} bytes), the file has {} "
         "(frame {} is incomplete)",
-        path, samples, points,
-        body ? fmt::format("{}", kHeaderBytes + *body) : std::string("more than 2^64"), file.size(),
-        (file.size() - kHeaderBytes) / frame_bytes);
+        path, samples, points, body ? fmt::format("{}", kHeaderBytes + *body) : std::string("more than 2^64"),
+        file.size(), (file.size() - kHeaderBytes) / frame_bytes);
   }
   const uint64_t expected = kHeaderBytes + *body;
   if (file.size() > expected) {
@@ -72,17 +68,15 @@ StatusOr<std::unique_ptr<FormatSource>> open_pc2_source(const std::string& path,
   info.start_time = std::isfinite(start_frame) ? start_frame : 0.0;
   MESHSEQ_ASSIGN_OR_RETURN(std::optional<Connectivity> connectivity,
                            load_mesh_connectivity(options, info.vertex_count, path));
-  return std::unique_ptr<FormatSource>(
-      std::make_unique<PointCacheSource>(std::move(file), info, kHeaderBytes, std::endian::little,
-                                         std::move(connectivity)));
+  return std::unique_ptr<FormatSource>(std::make_unique<PointCacheSource>(
+      std::move(file), info, kHeaderBytes, std::endian::little, std::move(connectivity)));
 }
 
-StatusOr<std::unique_ptr<FrameSink>> open_pc2_sink(const std::string& path,
-                                                   const SequenceInfo& info,
+StatusOr<std::unique_ptr<FrameSink>> open_pc2_sink(const std::string& path, const SequenceInfo& info,
                                                    const SinkOptions& options) {
   if (info.frame_count > INT32_MAX || info.vertex_count > INT32_MAX) {
-    return LimitExceeded("{}: {} frames of {} vertices do not fit PC2's int32 counts", path,
-                         info.frame_count, info.vertex_count);
+    return LimitExceeded("{}: {} frames of {} vertices do not fit PC2's int32 counts", path, info.frame_count,
+                         info.vertex_count);
   }
   MESHSEQ_ASSIGN_OR_RETURN(AtomicOutput out, AtomicOutput::create(path, options.overwrite));
   ByteWriter w;

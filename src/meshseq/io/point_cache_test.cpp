@@ -17,8 +17,8 @@ bool same_bits(std::span<const float> a, std::span<const float> b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size_bytes()) == 0;
 }
 
-std::vector<uint8_t> pc2_bytes(int32_t points, int32_t samples, std::span<const float> floats,
-                               int32_t version = 1, const char* magic = "POINTCACHE2") {
+std::vector<uint8_t> pc2_bytes(int32_t points, int32_t samples, std::span<const float> floats, int32_t version = 1,
+                               const char* magic = "POINTCACHE2") {
   ByteWriter w;
   w.write_bytes(magic, 12);  // includes the terminating NUL
   w.write_le<int32_t>(version);
@@ -101,8 +101,7 @@ TEST(Pc2, TakesItsFacesFromTheMeshAndChecksTheVertexCount) {
   o.mesh_path = dir.file("other.obj");
   auto bad = open_source(dir.file("a.pc2"), o);
   ASSERT_FALSE(bad.ok());
-  EXPECT_NE(bad.status().message().find("the mesh has 15 vertices but"), std::string::npos)
-      << bad.status().message();
+  EXPECT_NE(bad.status().message().find("the mesh has 15 vertices but"), std::string::npos) << bad.status().message();
   EXPECT_NE(bad.status().message().find("a.pc2 has 12 per frame"), std::string::npos);
 }
 
@@ -120,8 +119,7 @@ void expect_refused(const BadFile& b) {
   auto source = open_source(path);
   ASSERT_FALSE(source.ok()) << b.name;
   EXPECT_EQ(source.status().code(), b.code) << source.status().message();
-  EXPECT_NE(source.status().message().find(b.message), std::string::npos)
-      << source.status().message();
+  EXPECT_NE(source.status().message().find(b.message), std::string::npos) << source.status().message();
   EXPECT_EQ(source.status().message().rfind(path, 0), 0u) << "names the file";
 }
 
@@ -132,20 +130,16 @@ TEST(Pc2, RefusesMalformedHeadersBeforeAllocating) {
   trailing.push_back(0);
   const BadFile cases[] = {
       {"short.pc2", {'P', 'O', 'I'}, StatusCode::kTruncated, "a PC2 header needs 32 bytes"},
-      {"magic.pc2", pc2_bytes(2, 1, one_frame, 1, "POINTCACHE3"), StatusCode::kCorrupt,
-       "not a PC2 file"},
+      {"magic.pc2", pc2_bytes(2, 1, one_frame, 1, "POINTCACHE3"), StatusCode::kCorrupt, "not a PC2 file"},
       {"version.pc2", pc2_bytes(2, 1, one_frame, 2), StatusCode::kUnsupported, "PC2 version 2"},
-      {"negative.pc2", pc2_bytes(-2, 1, one_frame), StatusCode::kCorrupt,
-       "negative vertex count -2 at offset 16"},
-      {"negframes.pc2", pc2_bytes(2, -1, one_frame), StatusCode::kCorrupt,
-       "negative frame count -1 at offset 28"},
+      {"negative.pc2", pc2_bytes(-2, 1, one_frame), StatusCode::kCorrupt, "negative vertex count -2 at offset 16"},
+      {"negframes.pc2", pc2_bytes(2, -1, one_frame), StatusCode::kCorrupt, "negative frame count -1 at offset 28"},
       // 3 frames of 2 vertices need 72 bytes, 56 are there: frame 2 incomplete.
       {"truncated.pc2", truncated, StatusCode::kTruncated,
        "truncated: the header promises 3 frames of 2 vertices (104 bytes), the file has 88 "
        "(frame 2 is incomplete)"},
       // Absurd counts: 2^31-1 x 2^31-1 vertices are refused by size, not allocated.
-      {"absurd.pc2", pc2_bytes(INT32_MAX, INT32_MAX, one_frame), StatusCode::kTruncated,
-       "more than 2^64"},
+      {"absurd.pc2", pc2_bytes(INT32_MAX, INT32_MAX, one_frame), StatusCode::kTruncated, "more than 2^64"},
       {"trailing.pc2", trailing, StatusCode::kCorrupt, "1 unexpected bytes after the last frame"},
       {"empty.pc2", pc2_bytes(2, 0, {}), StatusCode::kCorrupt, "empty sequence: no frames"},
       {"novertex.pc2", pc2_bytes(0, 5, {}), StatusCode::kCorrupt, "empty sequence: no vertices"},
@@ -198,8 +192,7 @@ TEST(Mdd, SkipsBlendersExtraRestPoseBlock) {
 
 TEST(Mdd, IrregularTimesGiveNoFrameRate) {
   TempDir dir;
-  testing::write_bytes(dir.file("c.mdd"),
-                       mdd_bytes(3, 1, std::vector<float>{0, 1, 3}, std::vector<float>(9, 0.5f)));
+  testing::write_bytes(dir.file("c.mdd"), mdd_bytes(3, 1, std::vector<float>{0, 1, 3}, std::vector<float>(9, 0.5f)));
   auto source = open_source(dir.file("c.mdd"));
   ASSERT_TRUE(source.ok());
   EXPECT_EQ((*source)->info().frame_rate, 0.0);
@@ -210,16 +203,13 @@ TEST(Mdd, RefusesMalformedFiles) {
   const std::vector<float> t2{0, 1};
   const BadFile cases[] = {
       {"short.mdd", {0, 0, 0}, StatusCode::kTruncated, "an MDD header needs 8 bytes"},
-      {"negative.mdd", mdd_bytes(-1, 3, {}, {}), StatusCode::kCorrupt,
-       "negative frame count -1 at offset 0"},
-      {"negverts.mdd", mdd_bytes(2, -3, t2, {}), StatusCode::kCorrupt,
-       "negative vertex count -3 at offset 4"},
-      {"times.mdd", mdd_bytes(1000, 3, t2, {}), StatusCode::kTruncated,
-       "1000 frame times need 4000 bytes at offset 8"},
+      {"negative.mdd", mdd_bytes(-1, 3, {}, {}), StatusCode::kCorrupt, "negative frame count -1 at offset 0"},
+      {"negverts.mdd", mdd_bytes(2, -3, t2, {}), StatusCode::kCorrupt, "negative vertex count -3 at offset 4"},
+      {"times.mdd", mdd_bytes(1000, 3, t2, {}), StatusCode::kTruncated, "1000 frame times need 4000 bytes at offset 8"},
       {"truncated.mdd", mdd_bytes(2, 1, t2, std::vector<float>(4, 0.0f)), StatusCode::kTruncated,
        "(frame 1 is incomplete)"},
-      {"absurd.mdd", mdd_bytes(2, INT32_MAX, t2, std::vector<float>(4, 0.0f)),
-       StatusCode::kTruncated, "frames of 2147483647 vertices"},
+      {"absurd.mdd", mdd_bytes(2, INT32_MAX, t2, std::vector<float>(4, 0.0f)), StatusCode::kTruncated,
+       "frames of 2147483647 vertices"},
       {"size.mdd", mdd_bytes(2, 1, t2, std::vector<float>(7, 0.0f)), StatusCode::kCorrupt,
        "match neither the MDD layout"},
       {"empty.mdd", mdd_bytes(0, 4, {}, {}), StatusCode::kCorrupt, "empty sequence: no frames"},

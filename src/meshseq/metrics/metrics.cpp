@@ -73,9 +73,8 @@ StatusOr<ErrorMetrics> compare_unguarded(FrameSource& reference, FrameSource& te
   const SequenceInfo& a = reference.info();
   const SequenceInfo& b = test.info();
   if (a.frame_count != b.frame_count || a.vertex_count != b.vertex_count) {
-    return InvalidArgument(
-        "the sequences differ in size: reference {} frames of {} vertices, test {} frames of {}",
-        a.frame_count, a.vertex_count, b.frame_count, b.vertex_count);
+    return InvalidArgument("the sequences differ in size: reference {} frames of {} vertices, test {} frames of {}",
+                           a.frame_count, a.vertex_count, b.frame_count, b.vertex_count);
   }
   ErrorAccumulator acc(a.vertex_count);
   std::vector<float> r(a.floats_per_frame()), t(b.floats_per_frame());

@@ -37,8 +37,8 @@ class ErrorAccumulator {
  private:
   uint32_t vertices_;
   uint32_t frames_ = 0;
-  double error_sq_ = 0.0;     // ||G - G'||^2
-  double spread_sq_ = 0.0;    // ||G - E(G)||^2
+  double error_sq_ = 0.0;   // ||G - G'||^2
+  double spread_sq_ = 0.0;  // ||G - E(G)||^2
   double max_abs_ = 0.0;
   double diagonal_ = 0.0;
 };

@@ -82,8 +82,7 @@ TEST(Metrics, SequencesOfDifferentSizesAreRefused) {
   auto m = compare_sequences(*sa, *sb);
   ASSERT_FALSE(m.ok());
   EXPECT_EQ(m.status().code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(m.status().message().find("reference 3 frames of 16 vertices, test 2 frames of 16"),
-            std::string::npos)
+  EXPECT_NE(m.status().message().find("reference 3 frames of 16 vertices, test 2 frames of 16"), std::string::npos)
       << m.status().message();
 }
 

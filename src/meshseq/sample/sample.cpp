@@ -23,7 +23,7 @@ Sequence make_sample_animation(const SampleOptions& o) {
   s.positions.resize(s.info.floats_per_frame() * o.frames);
   const double pi = std::numbers::pi;
   for (uint32_t k = 0; k < o.frames; ++k) {
-    const double t = static_cast<double>(k) / o.frame_rate;  // seconds
+    const double t = static_cast<double>(k) / o.frame_rate;    // seconds
     const double bend = 0.9 * std::sin(2.0 * pi * 0.4 * t);    // radians over the length
     const double twist = 1.5 * std::sin(2.0 * pi * 0.25 * t);  // radians over the length
     const double drift = 0.15 * t;                             // slow translation

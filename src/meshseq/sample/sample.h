@@ -11,8 +11,8 @@
 namespace meshseq {
 
 struct SampleOptions {
-  uint32_t around = 48;   // vertices around the tube
-  uint32_t along = 64;    // rings along it
+  uint32_t around = 48;  // vertices around the tube
+  uint32_t along = 64;   // rings along it
   uint32_t frames = 100;
   double frame_rate = 25.0;
 };

@@ -72,8 +72,14 @@ CommandResult run_command(const std::vector<std::string>& argv) {
   ::waitpid(pid, &status, 0);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   int fo = ::open(out_path.c_str(), O_RDONLY), fe = ::open(err_path.c_str(), O_RDONLY);
-  if (fo >= 0) { r.out = slurp_fd(fo); ::close(fo); }
-  if (fe >= 0) { r.err = slurp_fd(fe); ::close(fe); }
+  if (fo >= 0) {
+    r.out = slurp_fd(fo);
+    ::close(fo);
+  }
+  if (fe >= 0) {
+    r.err = slurp_fd(fe);
+    ::close(fe);
+  }
   return r;
 }
 

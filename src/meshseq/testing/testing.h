@@ -32,11 +32,11 @@ std::string data_dir();
 std::string data_file(const std::string& relative);
 
 // Skips the current test with a clear message when a data file is missing.
-#define MESHSEQ_REQUIRE_DATA(var, relative)                                          \
-  const std::string var = ::meshseq::testing::data_file(relative);                  \
-  if (var.empty()) {                                                                \
-    GTEST_SKIP() << "real data not found: " << (relative)                           \
-                 << " (set MESHSEQ_DATA_DIR to the folder of ../shared/data)";      \
+#define MESHSEQ_REQUIRE_DATA(var, relative)                                    \
+  const std::string var = ::meshseq::testing::data_file(relative);             \
+  if (var.empty()) {                                                           \
+    GTEST_SKIP() << "real data not found: " << (relative)                      \
+                 << " (set MESHSEQ_DATA_DIR to the folder of ../shared/data)"; \
   }
 
 struct CommandResult {
