@@ -30,7 +30,7 @@ packages=(
   libfmt-dev libcli11-dev nlohmann-json3-dev libtinygltf-dev
   libdraco-dev draco
   xz-utils zstd gnuplot-nox time
-  libeigen3-dev python3
+  libeigen3-dev libmeshoptimizer-dev python3
   emscripten chromium
   clang libclang-rt-dev
 )

@@ -7,7 +7,10 @@ target_sources(meshseq_lib PRIVATE
   pc2.cpp
   mdd.cpp
   gltf.cpp
+  gltf_document.cpp
   gltf_exact.cpp
+  gltf_meshopt.cpp
+  gltf_morph_writer.cpp
 )
 # Library-level tests of every reader and writer, and the CLI tests of the
 # commands built on them (convert, info, eval: they run MESHSEQ_BINARY).

@@ -1,30 +1,43 @@
 // glTF 2.0 morph-target animation (.gltf with data-URI or external buffers,
-// .glb), through tinygltf.
+// .glb), through tinygltf (loading: gltf_document.cpp).
 //
-// Read: the first primitive of the first mesh (TRIANGLES; POSITION and
-// indices) is the base; its morph targets hold POSITION deltas; the first
-// animation channel driving the weights of a node of that mesh gives the
-// frames: one frame per key time, positions = base + sum_j w_j * delta_j in
-// float32, with the weights of that key (LINEAR, STEP and CUBICSPLINE agree at
-// key times). Without such an animation the file is one frame, with the
-// mesh's default weights. The whole file is in memory (tinygltf decodes it);
-// frames are evaluated one at a time from the accessors.
+// Read: what a viewer shows, frame by frame. The mesh nodes of the scene
+// (their meshes' first primitive: TRIANGLES, POSITION and indices, morph
+// targets of POSITION deltas) with the same faces as the first one are the
+// candidates; at each frame's time the first animation that drives them
+// gives their weights (STEP, LINEAR or CUBICSPLINE, evaluated as the spec
+// says) and their nodes' transforms; the one node shown (with several: the
+// one whose world transform is not degenerate, meshseq's way of switching
+// between frame ranges) gives positions = world * (base + sum_j w_j delta_j),
+// the sum in float32 in target order skipping zero weights (so a one-hot
+// frame is exactly base + delta_k), the transform in double and left out
+// when it is the identity. Frames: the grid the writer records in the
+// animation's extras (meshseq.frames at meshseq.frameRate), else one frame
+// per key time of the weights channels. KHR_mesh_quantization accessors and
+// EXT_meshopt_compression views are read. Without an animation the file is
+// one frame with the default weights. The whole file is in memory; frames
+// are evaluated one at a time from the accessors.
 //
-// Write: one morph target per frame (frame 0 included), a STEP weights
-// animation with weight 1 on target k at time k / fps (25 fps when the rate
-// is unknown), default mesh weights selecting target 0, and the base chosen
-// by make_exact_morph_targets() so that float(base + delta_k) is frame k bit
-// for bit. The output is built in memory and written at finish().
+// Write (exact, `convert`): one morph target per frame (frame 0 included), a
+// STEP weights animation with weight 1 on target k at time k / fps (25 fps
+// when the rate is unknown), default mesh weights selecting target 0, and
+// the base chosen by make_exact_morph_targets() so that float(base +
+// delta_k) is frame k bit for bit. The output is built in memory and written
+// at finish(). The compressed basis writer is gltf_morph_writer.cpp.
 #include <tiny_gltf.h>
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "meshseq/core/byte_io.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/gltf_exact.h"
+#include "meshseq/io/gltf_internal.h"
+#include "meshseq/io/gltf_morph.h"
 #include "meshseq/io/io_internal.h"
 #include "meshseq/version.h"
 
@@ -36,380 +49,256 @@ namespace fs = std::filesystem;
 
 // tinygltf takes lengths as unsigned int, and GLB stores a uint32 length.
 constexpr uint64_t kMaxFileBytes = 0xFFFFFFFFull;
+// Node hierarchies deeper than this are refused (a cycle would never end).
+constexpr size_t kMaxNodeDepth = 64;
+// The frame grid of the extras: at most this many frames per key of the
+// animation (a tiny file must not claim endless frames), and 2^24 in all.
+constexpr uint64_t kMaxFramesPerKey = 1024;
+constexpr uint64_t kMaxGridFrames = uint64_t{1} << 24;
 
-// ---------------------------------------------------------------------------
-// Accessors, validated against their buffers once; then read without checks.
-
-int component_size(int type) {
-  switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-      return 1;
-    case TINYGLTF_COMPONENT_TYPE_SHORT:
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
-      return 2;
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-    case TINYGLTF_COMPONENT_TYPE_FLOAT:
-      return 4;
-    default:
-      return 0;
-  }
-}
-
-uint32_t read_uint(const uint8_t* p, int type) {
-  switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-      return p[0];
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-      uint16_t v;
-      std::memcpy(&v, p, 2);
-      return v;
-    }
-    default: {
-      uint32_t v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-  }
-}
-
-// A float, or a normalized integer (allowed for weights) mapped to [-1, 1].
-float read_float(const uint8_t* p, int type) {
-  switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
-      float v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-      return p[0] / 255.0f;
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
-      return static_cast<float>(read_uint(p, type)) / 65535.0f;
-    case TINYGLTF_COMPONENT_TYPE_BYTE: {
-      int8_t v;
-      std::memcpy(&v, p, 1);
-      return std::fmax(v / 127.0f, -1.0f);
-    }
-    case TINYGLTF_COMPONENT_TYPE_SHORT: {
-      int16_t v;
-      std::memcpy(&v, p, 2);
-      return std::fmax(v / 32767.0f, -1.0f);
-    }
-    default:
-      return 0.0f;
-  }
-}
-
-struct AccessorView {
-  size_t count = 0;
-  int components = 1;
-  int component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  const uint8_t* data = nullptr;  // nullptr: zeros (then maybe sparse values)
-  size_t stride = 0;
-  size_t sparse_count = 0;
-  const uint8_t* sparse_indices = nullptr;
-  int sparse_index_type = 0;
-  const uint8_t* sparse_values = nullptr;
-
-  size_t element_bytes() const { return size_t(component_size(component_type)) * components; }
-
-  // Elements [first, first + n) as floats, components interleaved.
-  void read_floats(size_t first, size_t n, float* out) const {
-    const int cs = component_size(component_type);
-    for (size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < components; ++c) {
-        out[i * components + c] =
-            data ? read_float(data + (first + i) * stride + size_t(c) * cs, component_type) : 0.0f;
-      }
-    }
-    const size_t isize = size_t(component_size(sparse_index_type));
-    for (size_t s = 0; s < sparse_count; ++s) {
-      const size_t index = read_uint(sparse_indices + s * isize, sparse_index_type);
-      if (index < first || index >= first + n) continue;
-      for (int c = 0; c < components; ++c) {
-        out[(index - first) * components + c] =
-            read_float(sparse_values + s * element_bytes() + size_t(c) * cs, component_type);
-      }
-    }
-  }
-  uint32_t read_index(size_t i) const {
-    return read_uint(data + i * stride, component_type);  // indices are never sparse here
-  }
-};
-
-class GltfChecker {
- public:
-  GltfChecker(const tinygltf::Model& model, const std::string& path) : m_(model), path_(path) {}
-
-  // The bytes [offset, offset + length) of buffer view `index`.
-  StatusOr<const uint8_t*> view_bytes(int index, uint64_t offset, uint64_t length, size_t* view_length,
-                                      const std::string& what) const {
-    if (index < 0 || size_t(index) >= m_.bufferViews.size()) {
-      return Corrupt("{}: {}: buffer view {} does not exist", path_, what, index);
-    }
-    const tinygltf::BufferView& v = m_.bufferViews[size_t(index)];
-    if (v.buffer < 0 || size_t(v.buffer) >= m_.buffers.size()) {
-      return Corrupt("{}: buffer view {}: buffer {} does not exist", path_, index, v.buffer);
-    }
-    const auto& data = m_.buffers[size_t(v.buffer)].data;
-    if (v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset) {
-      return Corrupt("{}: buffer view {} ({} bytes at offset {}) overruns buffer {} of {} bytes", path_, index,
-                     v.byteLength, v.byteOffset, v.buffer, data.size());
-    }
-    if (offset > v.byteLength || length > v.byteLength - offset) {
-      return Corrupt("{}: {}: needs {} bytes at offset {} of buffer view {}, which has {}", path_, what, length, offset,
-                     index, v.byteLength);
-    }
-    if (view_length) *view_length = v.byteLength;
-    return data.data() + v.byteOffset + offset;
-  }
-
-  StatusOr<AccessorView> accessor(int index, int type, std::initializer_list<int> component_types,
-                                  const std::string& what) const {
-    if (index < 0 || size_t(index) >= m_.accessors.size()) {
-      return Corrupt("{}: {}: accessor {} does not exist", path_, what, index);
-    }
-    const tinygltf::Accessor& a = m_.accessors[size_t(index)];
-    const std::string name = fmt::format("accessor {} ({})", index, what);
-    if (a.type != type) return Corrupt("{}: {}: type {} is not the expected {}", path_, name, a.type, type);
-    bool allowed = false;
-    for (int t : component_types) allowed |= t == a.componentType;
-    if (!allowed) {
-      return Unsupported("{}: {}: component type {} not handled here", path_, name, a.componentType);
-    }
-    AccessorView view;
-    view.count = a.count;
-    view.components = type == TINYGLTF_TYPE_VEC3 ? 3 : 1;
-    view.component_type = a.componentType;
-    const size_t element = view.element_bytes();
-    if (a.bufferView >= 0) {
-      if (size_t(a.bufferView) >= m_.bufferViews.size()) {
-        return Corrupt("{}: {}: buffer view {} does not exist", path_, name, a.bufferView);
-      }
-      const tinygltf::BufferView& bv = m_.bufferViews[size_t(a.bufferView)];
-      view.stride = bv.byteStride ? bv.byteStride : element;
-      if (view.stride < element) {
-        return Corrupt("{}: {}: byte stride {} is smaller than an element ({} bytes)", path_, name, view.stride,
-                       element);
-      }
-      uint64_t span = 0;
-      if (a.count > 0) {
-        const std::optional<uint64_t> steps = checked_mul(a.count - 1, view.stride);
-        if (!steps || *steps > UINT64_MAX - element) {
-          return Corrupt("{}: {}: {} elements overflow", path_, name, a.count);
-        }
-        span = *steps + element;
-      }
-      MESHSEQ_ASSIGN_OR_RETURN(view.data, view_bytes(a.bufferView, a.byteOffset, span, nullptr, name));
-    }
-    if (a.sparse.isSparse) {
-      const auto& s = a.sparse;
-      if (s.count < 1 || size_t(s.count) > a.count) {
-        return Corrupt("{}: {}: sparse count {} for {} elements", path_, name, s.count, a.count);
-      }
-      view.sparse_count = size_t(s.count);
-      view.sparse_index_type = s.indices.componentType;
-      const int isize = component_size(s.indices.componentType);
-      if (isize == 0 || s.indices.componentType == TINYGLTF_COMPONENT_TYPE_BYTE ||
-          s.indices.componentType == TINYGLTF_COMPONENT_TYPE_SHORT ||
-          s.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
-        return Corrupt("{}: {}: sparse index type {}", path_, name, s.indices.componentType);
-      }
-      if (s.indices.byteOffset < 0 || s.values.byteOffset < 0) {
-        return Corrupt("{}: {}: negative sparse byte offset", path_, name);
-      }
-      MESHSEQ_ASSIGN_OR_RETURN(view.sparse_indices,
-                               view_bytes(s.indices.bufferView, uint64_t(s.indices.byteOffset),
-                                          uint64_t(s.count) * isize, nullptr, name + " sparse indices"));
-      MESHSEQ_ASSIGN_OR_RETURN(view.sparse_values,
-                               view_bytes(s.values.bufferView, uint64_t(s.values.byteOffset),
-                                          uint64_t(s.count) * element, nullptr, name + " sparse values"));
-      for (size_t i = 0; i < view.sparse_count; ++i) {
-        const uint32_t at = read_uint(view.sparse_indices + i * size_t(isize), view.sparse_index_type);
-        if (at >= a.count) {
-          return Corrupt("{}: {}: sparse index {} beyond its {} elements", path_, name, at, a.count);
-        }
-      }
-    }
-    return view;
-  }
-
- private:
-  const tinygltf::Model& m_;
-  const std::string& path_;
-};
-
-// ---------------------------------------------------------------------------
-// tinygltf set-up: our own file access (no shell expansion, size limit, byte
-// count) and no image decoding.
-
-struct FileAccess {
-  uint64_t bytes = 0;
-};
-
-bool fs_exists(const std::string& path, void*) {
-  std::error_code ec;
-  return fs::is_regular_file(path, ec);
-}
-std::string fs_expand(const std::string& path, void*) { return path; }
-bool fs_read(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
-  StatusOr<std::vector<uint8_t>> bytes = read_file(path, kMaxFileBytes);
-  if (!bytes.ok()) {
-    if (err) *err = bytes.status().message();
-    return false;
-  }
-  *out = std::move(bytes).value();
-  static_cast<FileAccess*>(user)->bytes += out->size();
-  return true;
-}
-bool fs_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
-  if (err) *err = "meshseq does not write through tinygltf's file callbacks";
-  return false;
-}
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
-  return true;
-}
-
-std::string one_line(std::string s) {
-  for (char& c : s) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  while (!s.empty() && s.back() == ' ') s.pop_back();
-  return s;
-}
-
-// The GLB container, checked before tinygltf sees it so that errors name
-// byte offsets.
-Status check_glb(const std::string& path, std::span<const uint8_t> bytes) {
-  ByteReader r(bytes);
-  uint32_t magic = 0, version = 0, length = 0, json_length = 0, json_type = 0;
-  if (!(r.read_le(&magic) && r.read_le(&version) && r.read_le(&length))) {
-    return Truncated("{}: truncated: a GLB header needs 12 bytes, the file has {}", path, bytes.size());
-  }
-  if (magic != 0x46546C67) return Corrupt("{}: not a GLB file (no \"glTF\" magic at offset 0)", path);
-  if (version != 2) return Unsupported("{}: GLB version {} at offset 4 (only 2 is read)", path, version);
-  if (length > bytes.size()) {
-    return Truncated("{}: truncated: the GLB header (offset 8) says {} bytes, the file has {}", path, length,
-                     bytes.size());
-  }
-  if (length < bytes.size()) {
-    return Corrupt("{}: {} bytes after the end of the GLB data (offset {})", path, bytes.size() - length, length);
-  }
-  if (!(r.read_le(&json_length) && r.read_le(&json_type))) {
-    return Truncated("{}: truncated: no JSON chunk header at offset 12", path);
-  }
-  if (json_type != 0x4E4F534A) return Corrupt("{}: the chunk at offset 12 is not JSON", path);
-  if (json_length > r.remaining()) {
-    return Truncated("{}: truncated: the JSON chunk at offset 20 needs {} bytes, {} remain", path, json_length,
-                     r.remaining());
-  }
-  (void)r.skip(json_length);
-  if (r.at_end()) return {};
-  const size_t bin_at = r.position();
-  uint32_t bin_length = 0, bin_type = 0;
-  if (!(r.read_le(&bin_length) && r.read_le(&bin_type))) {
-    return Truncated("{}: truncated: incomplete chunk header at offset {}", path, bin_at);
-  }
-  if (bin_type != 0x004E4942) return Corrupt("{}: the chunk at offset {} is not BIN", path, bin_at);
-  if (bin_length > r.remaining()) {
-    return Truncated("{}: truncated: the BIN chunk at offset {} needs {} bytes, {} remain", path, bin_at + 8,
-                     bin_length, r.remaining());
-  }
-  return {};
-}
+constexpr const char* kSupportedExtensions[] = {"KHR_mesh_quantization", "EXT_meshopt_compression"};
 
 // ---------------------------------------------------------------------------
 // Reader.
 
+// One mesh's first primitive, read once.
+struct MeshData {
+  int mesh = -1;
+  std::vector<float> base;  // 3V, local units
+  std::vector<AccessorView> targets;
+  std::vector<Triangle> triangles;
+  std::vector<float> default_weights;  // mesh.weights, or zeros
+};
+
+// A node showing a mesh, with its ancestors (root first) and its animation.
+struct Drawable {
+  int node = -1;  // -1: mesh 0 without a node (files with no nodes)
+  size_t mesh = 0;
+  std::vector<int> chain;
+  std::optional<Track> weights;
+  std::vector<float> static_weights;
+};
+
+// A node's animated translation, rotation and scale.
+struct NodeTracks {
+  std::optional<Track> translation, rotation, scale;
+};
+
 class GltfSource final : public FormatSource {
  public:
-  GltfSource(std::string path, uint64_t bytes) : path_(std::move(path)), bytes_(bytes) {}
+  explicit GltfSource(GltfDocument doc) : doc_(std::move(doc)), path_(doc_.path), m_(doc_.model) {}
 
-  Status load(tinygltf::Model model, const SourceOptions& options) {
-    model_ = std::move(model);
-    const GltfChecker check(model_, path_);
-    if (!model_.extensionsRequired.empty()) {
-      std::string list;
-      for (const auto& e : model_.extensionsRequired) list += (list.empty() ? "" : ", ") + e;
-      return Unsupported("{}: requires the glTF extension(s) {}, not supported", path_, list);
-    }
-    if (model_.meshes.empty()) return Corrupt("{}: no mesh", path_);
-    const tinygltf::Mesh& mesh = model_.meshes[0];
-    if (mesh.primitives.empty()) return Corrupt("{}: mesh 0 has no primitive", path_);
-    if (model_.meshes.size() > 1 || mesh.primitives.size() > 1) {
-      emit_note(options, fmt::format("{}: reading primitive 0 of mesh 0 only ({} meshes, {} "
-                                     "primitives in mesh 0)",
-                                     path_, model_.meshes.size(), mesh.primitives.size()));
-    }
-    const tinygltf::Primitive& prim = mesh.primitives[0];
-    if (prim.mode != -1 && prim.mode != TINYGLTF_MODE_TRIANGLES) {
-      return Unsupported("{}: mesh 0 primitive 0 has mode {} (only TRIANGLES, 4, is read)", path_, prim.mode);
-    }
-    auto pos = prim.attributes.find("POSITION");
-    if (pos == prim.attributes.end()) return Corrupt("{}: mesh 0 primitive 0 has no POSITION", path_);
-    MESHSEQ_ASSIGN_OR_RETURN(AccessorView positions, check.accessor(pos->second, TINYGLTF_TYPE_VEC3,
-                                                                    {TINYGLTF_COMPONENT_TYPE_FLOAT}, "POSITION"));
-    if (positions.count > UINT32_MAX) return LimitExceeded("{}: more than 2^32 vertices", path_);
-    const uint32_t v = static_cast<uint32_t>(positions.count);
-    base_.resize(size_t{v} * 3);
-    positions.read_floats(0, v, base_.data());
-    MESHSEQ_RETURN_IF_ERROR(load_triangles(check, prim, v));
-    for (size_t j = 0; j < prim.targets.size(); ++j) {
-      auto t = prim.targets[j].find("POSITION");
-      if (t == prim.targets[j].end()) {
-        targets_.emplace_back();  // no POSITION: a zero delta
-        continue;
+  Status load(const SourceOptions& options) {
+    for (const std::string& e : m_.extensionsRequired) {
+      if (std::find(std::begin(kSupportedExtensions), std::end(kSupportedExtensions), e) ==
+          std::end(kSupportedExtensions)) {
+        std::string list;
+        for (const auto& r : m_.extensionsRequired) list += (list.empty() ? "" : ", ") + r;
+        return Unsupported("{}: requires the glTF extension(s) {}, not supported", path_, list);
       }
-      MESHSEQ_ASSIGN_OR_RETURN(AccessorView delta,
-                               check.accessor(t->second, TINYGLTF_TYPE_VEC3, {TINYGLTF_COMPONENT_TYPE_FLOAT},
-                                              fmt::format("morph target {} POSITION", j)));
-      if (delta.count != v) {
-        return Corrupt("{}: morph target {} has {} positions for {} vertices", path_, j, delta.count, v);
-      }
-      targets_.push_back(delta);
     }
-    info_.vertex_count = v;
-    MESHSEQ_RETURN_IF_ERROR(load_weights(check, mesh));
-    delta_.resize(base_.size());
-    weights_row_.resize(targets_.size());
+    if (m_.meshes.empty()) return Corrupt("{}: no mesh", path_);
+    const GltfChecker check(doc_);
+    MESHSEQ_RETURN_IF_ERROR(find_drawables(check, options));
+    MESHSEQ_RETURN_IF_ERROR(load_animation(check));
+    const MeshData& first = meshes_[drawables_[0].mesh];
+    info_.vertex_count = static_cast<uint32_t>(first.base.size() / 3);
+    connectivity_.vertex_count = info_.vertex_count;
+    connectivity_.triangles = first.triangles;
+    delta_.resize(first.base.size());
     return {};
   }
 
   const SequenceInfo& info() const override { return info_; }
   const Connectivity* connectivity() const override { return &connectivity_; }
   std::string frame_location(uint32_t index) const override { return fmt::format("{}: frame {}", path_, index); }
-  uint64_t input_bytes() const override { return bytes_; }
+  uint64_t input_bytes() const override { return doc_.file_bytes; }
 
   Status read_frame(uint32_t index, std::span<float> xyz) override {
-    std::copy(base_.begin(), base_.end(), xyz.begin());
-    const size_t t = targets_.size();
-    if (t == 0) return {};
-    if (animated_) {
-      weights_.read_floats(size_t{index} * weights_per_key_ + weights_offset_, t, weights_row_.data());
+    const float t = times_.empty() ? 0.0f : times_[index];
+    size_t shown = 0;
+    Matrix4 world = identity_matrix();
+    if (drawables_.size() > 1) {
+      size_t visible = 0;
+      for (size_t d = 0; d < drawables_.size(); ++d) {
+        const Matrix4 w = world_matrix(drawables_[d], t);
+        if (!shows(w)) continue;
+        if (visible++ == 0) {
+          shown = d;
+          world = w;
+        } else {
+          return Corrupt("{}: nodes {} and {} are both shown (meshseq reads one surface per frame)",
+                         frame_location(index), drawables_[shown].node, drawables_[d].node);
+        }
+      }
+      if (visible == 0) return Corrupt("{}: no mesh node is shown", frame_location(index));
     } else {
-      weights_row_ = static_weights_;
+      world = world_matrix(drawables_[0], t);
     }
-    for (size_t j = 0; j < t; ++j) {
+    const Drawable& d = drawables_[shown];
+    const MeshData& mesh = meshes_[d.mesh];
+    std::copy(mesh.base.begin(), mesh.base.end(), xyz.begin());
+    const size_t k = mesh.targets.size();
+    weights_row_.resize(k);
+    if (d.weights) {
+      d.weights->sample(t, weights_row_.data());
+    } else {
+      std::copy(d.static_weights.begin(), d.static_weights.end(), weights_row_.begin());
+    }
+    for (size_t j = 0; j < k; ++j) {
       const float w = weights_row_[j];
       if (!std::isfinite(w)) {
         return Corrupt("{}: weight of morph target {} is not finite", frame_location(index), j);
       }
       // Skipping zero weights keeps a one-hot frame exact: base + 1 * delta.
-      if (w == 0.0f || (!targets_[j].data && !targets_[j].sparse_count)) continue;
-      targets_[j].read_floats(0, info_.vertex_count, delta_.data());
+      if (w == 0.0f || mesh.targets[j].empty()) continue;
+      mesh.targets[j].read_floats(0, info_.vertex_count, delta_.data());
       for (size_t i = 0; i < xyz.size(); ++i) xyz[i] = xyz[i] + w * delta_[i];
+    }
+    if (!is_identity(world)) {
+      for (size_t i = 0; i < xyz.size(); i += 3) {
+        const double x = xyz[i], y = xyz[i + 1], z = xyz[i + 2];
+        for (int c = 0; c < 3; ++c) {
+          xyz[i + c] = static_cast<float>(world[c] * x + world[4 + c] * y + world[8 + c] * z + world[12 + c]);
+        }
+      }
     }
     return {};
   }
 
  private:
-  Status load_triangles(const GltfChecker& check, const tinygltf::Primitive& prim, uint32_t v) {
-    connectivity_.vertex_count = v;
+  // The mesh nodes of the default scene (every root node without scenes),
+  // depth first; without nodes, mesh 0 alone.
+  Status find_drawables(const GltfChecker& check, const SourceOptions& options) {
+    std::vector<int> roots;
+    if (!m_.scenes.empty()) {
+      const int s = m_.defaultScene >= 0 && size_t(m_.defaultScene) < m_.scenes.size() ? m_.defaultScene : 0;
+      roots = m_.scenes[size_t(s)].nodes;
+    } else {
+      std::vector<char> child(m_.nodes.size(), 0);
+      for (const auto& n : m_.nodes) {
+        for (int c : n.children) {
+          if (c >= 0 && size_t(c) < child.size()) child[size_t(c)] = 1;
+        }
+      }
+      for (size_t i = 0; i < m_.nodes.size(); ++i) {
+        if (!child[i]) roots.push_back(static_cast<int>(i));
+      }
+    }
+    std::vector<std::pair<int, std::vector<int>>> found;  // node, chain
+    std::vector<int> chain;
+    std::set<int> on_path;
+    std::function<Status(int)> visit = [&](int n) -> Status {
+      if (n < 0 || size_t(n) >= m_.nodes.size()) return Corrupt("{}: node {} does not exist", path_, n);
+      if (on_path.count(n) || chain.size() >= kMaxNodeDepth) {
+        return Corrupt("{}: the node hierarchy loops or is deeper than {} at node {}", path_, kMaxNodeDepth, n);
+      }
+      chain.push_back(n);
+      on_path.insert(n);
+      if (m_.nodes[size_t(n)].mesh >= 0) found.emplace_back(n, chain);
+      for (int c : m_.nodes[size_t(n)].children) MESHSEQ_RETURN_IF_ERROR(visit(c));
+      chain.pop_back();
+      on_path.erase(n);
+      return {};
+    };
+    for (int r : roots) MESHSEQ_RETURN_IF_ERROR(visit(r));
+    if (found.empty()) found.emplace_back(-1, std::vector<int>{});
+    size_t ignored = 0;
+    for (auto& [node, node_chain] : found) {
+      const int mesh = node < 0 ? 0 : m_.nodes[size_t(node)].mesh;
+      if (size_t(mesh) >= m_.meshes.size())
+        return Corrupt("{}: node {} uses mesh {}, which does not exist", path_, node, mesh);
+      size_t at = 0;
+      while (at < meshes_.size() && meshes_[at].mesh != mesh) ++at;
+      if (at == meshes_.size()) {
+        MeshData data;
+        MESHSEQ_RETURN_IF_ERROR(load_mesh(check, mesh, &data));
+        if (!meshes_.empty() &&
+            (data.base.size() != meshes_[0].base.size() || data.triangles != meshes_[0].triangles)) {
+          ++ignored;  // another surface: not part of this sequence
+          continue;
+        }
+        meshes_.push_back(std::move(data));
+      }
+      Drawable d;
+      d.node = node;
+      d.mesh = at;
+      d.chain = node_chain;
+      d.static_weights = meshes_[at].default_weights;
+      if (node >= 0 && !m_.nodes[size_t(node)].weights.empty()) {
+        const auto& w = m_.nodes[size_t(node)].weights;
+        if (w.size() != d.static_weights.size()) {
+          return Corrupt("{}: node {} has {} weights for {} morph targets", path_, node, w.size(),
+                         d.static_weights.size());
+        }
+        for (size_t j = 0; j < w.size(); ++j) d.static_weights[j] = static_cast<float>(w[j]);
+      }
+      drawables_.push_back(std::move(d));
+    }
+    const tinygltf::Mesh& mesh0 = m_.meshes[size_t(meshes_[0].mesh)];
+    if (ignored > 0 || mesh0.primitives.size() > 1 || m_.meshes.size() > meshes_.size()) {
+      emit_note(options, fmt::format("{}: reading primitive 0 of mesh {} ({} meshes, {} primitives in it, {} other "
+                                     "surfaces ignored)",
+                                     path_, meshes_[0].mesh, m_.meshes.size(), mesh0.primitives.size(), ignored));
+    }
+    return {};
+  }
+
+  Status load_mesh(const GltfChecker& check, int index, MeshData* out) {
+    const tinygltf::Mesh& mesh = m_.meshes[size_t(index)];
+    out->mesh = index;
+    if (mesh.primitives.empty()) return Corrupt("{}: mesh {} has no primitive", path_, index);
+    const tinygltf::Primitive& prim = mesh.primitives[0];
+    if (prim.mode != -1 && prim.mode != TINYGLTF_MODE_TRIANGLES) {
+      return Unsupported("{}: mesh {} primitive 0 has mode {} (only TRIANGLES, 4, is read)", path_, index, prim.mode);
+    }
+    auto pos = prim.attributes.find("POSITION");
+    if (pos == prim.attributes.end()) return Corrupt("{}: mesh {} primitive 0 has no POSITION", path_, index);
+    MESHSEQ_ASSIGN_OR_RETURN(AccessorView positions,
+                             check.accessor(pos->second, TINYGLTF_TYPE_VEC3,
+                                            {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE,
+                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_SHORT,
+                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT},
+                                            "POSITION"));
+    if (positions.count > UINT32_MAX) return LimitExceeded("{}: more than 2^32 vertices", path_);
+    const uint32_t v = static_cast<uint32_t>(positions.count);
+    out->base.resize(size_t{v} * 3);
+    positions.read_floats(0, v, out->base.data());
+    MESHSEQ_RETURN_IF_ERROR(load_triangles(check, prim, v, &out->triangles));
+    for (size_t j = 0; j < prim.targets.size(); ++j) {
+      auto t = prim.targets[j].find("POSITION");
+      if (t == prim.targets[j].end()) {
+        out->targets.emplace_back();  // no POSITION: a zero delta
+        continue;
+      }
+      MESHSEQ_ASSIGN_OR_RETURN(
+          AccessorView delta,
+          check.accessor(t->second, TINYGLTF_TYPE_VEC3,
+                         {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_COMPONENT_TYPE_SHORT},
+                         fmt::format("morph target {} POSITION", j)));
+      if (delta.count != v) {
+        return Corrupt("{}: morph target {} has {} positions for {} vertices", path_, j, delta.count, v);
+      }
+      out->targets.push_back(delta);
+    }
+    out->default_weights.assign(out->targets.size(), 0.0f);
+    if (!mesh.weights.empty()) {
+      if (mesh.weights.size() != out->targets.size()) {
+        return Corrupt("{}: mesh {} has {} default weights for {} morph targets", path_, index, mesh.weights.size(),
+                       out->targets.size());
+      }
+      for (size_t j = 0; j < mesh.weights.size(); ++j) out->default_weights[j] = static_cast<float>(mesh.weights[j]);
+    }
+    return {};
+  }
+
+  Status load_triangles(const GltfChecker& check, const tinygltf::Primitive& prim, uint32_t v,
+                        std::vector<Triangle>* triangles) {
     if (prim.indices < 0) {
       if (v % 3 != 0) {
         return Corrupt("{}: {} vertices without indices do not make triangles", path_, v);
       }
-      for (uint32_t i = 0; i < v; i += 3) connectivity_.triangles.push_back({i, i + 1, i + 2});
+      for (uint32_t i = 0; i < v; i += 3) triangles->push_back({i, i + 1, i + 2});
       return {};
     }
     MESHSEQ_ASSIGN_OR_RETURN(AccessorView indices, check.accessor(prim.indices, TINYGLTF_TYPE_SCALAR,
@@ -423,97 +312,193 @@ class GltfSource final : public FormatSource {
     if (!indices.data || indices.sparse_count) {
       return Unsupported("{}: indices without a buffer view, or sparse", path_);
     }
-    connectivity_.triangles.resize(indices.count / 3);
+    triangles->resize(indices.count / 3);
     for (size_t i = 0; i < indices.count; ++i) {
       const uint32_t index = indices.read_index(i);
       if (index >= v) {
         return Corrupt("{}: index {} (triangle {}) is {}, beyond the {} vertices", path_, i, i / 3 + 1, index, v);
       }
-      connectivity_.triangles[i / 3][i % 3] = index;
+      (*triangles)[i / 3][i % 3] = index;
     }
     return {};
   }
 
-  Status load_weights(const GltfChecker& check, const tinygltf::Mesh& mesh) {
-    const size_t t = targets_.size();
-    const tinygltf::AnimationChannel* channel = nullptr;
+  // The first animation with a channel that moves a drawable: its weights
+  // channels and the transform channels of the drawables' chains. Then the
+  // frames: the writer's grid, or the weights channels' key times.
+  Status load_animation(const GltfChecker& check) {
+    std::set<int> chain_nodes;
+    for (const Drawable& d : drawables_) chain_nodes.insert(d.chain.begin(), d.chain.end());
+    auto drawable_of = [&](int node) -> Drawable* {
+      for (Drawable& d : drawables_) {
+        if (d.node == node && node >= 0) return &d;
+      }
+      return nullptr;
+    };
     const tinygltf::Animation* animation = nullptr;
-    for (const auto& a : model_.animations) {
-      for (const auto& c : a.channels) {
-        if (c.target_path == "weights" && c.target_node >= 0 && size_t(c.target_node) < model_.nodes.size() &&
-            model_.nodes[size_t(c.target_node)].mesh == 0) {
-          channel = &c;
-          animation = &a;
+    size_t animation_index = 0;
+    for (size_t a = 0; a < m_.animations.size() && !animation; ++a) {
+      for (const auto& c : m_.animations[a].channels) {
+        const bool weights = c.target_path == "weights" && drawable_of(c.target_node) &&
+                             !meshes_[drawable_of(c.target_node)->mesh].targets.empty();
+        const bool moves =
+            (c.target_path == "translation" || c.target_path == "rotation" || c.target_path == "scale") &&
+            chain_nodes.count(c.target_node);
+        if (weights || moves) {
+          animation = &m_.animations[a];
+          animation_index = a;
           break;
         }
       }
-      if (channel) break;
     }
-    if (!channel || t == 0) {
-      // A still mesh: one frame with the default weights.
+    if (!animation) {
       info_.frame_count = 1;
-      static_weights_.assign(t, 0.0f);
-      if (!mesh.weights.empty()) {
-        if (mesh.weights.size() != t) {
-          return Corrupt("{}: mesh 0 has {} default weights for {} morph targets", path_, mesh.weights.size(), t);
-        }
-        for (size_t j = 0; j < t; ++j) static_weights_[j] = static_cast<float>(mesh.weights[j]);
+      return {};
+    }
+    uint64_t keys = 0;
+    for (size_t ci = 0; ci < animation->channels.size(); ++ci) {
+      const tinygltf::AnimationChannel& c = animation->channels[ci];
+      const std::string what = fmt::format("{}: animation {} channel {}", path_, animation_index, ci);
+      if (c.target_path == "weights") {
+        Drawable* d = drawable_of(c.target_node);
+        if (!d || d->weights || meshes_[d->mesh].targets.empty()) continue;
+        MESHSEQ_ASSIGN_OR_RETURN(Track t, load_track(check, *animation, c.sampler, TINYGLTF_TYPE_SCALAR,
+                                                     meshes_[d->mesh].targets.size(), what));
+        keys += t.times.size();
+        d->weights = std::move(t);
+        continue;
+      }
+      if (!chain_nodes.count(c.target_node)) continue;
+      NodeTracks& n = node_tracks_[c.target_node];
+      std::optional<Track>* slot = c.target_path == "translation" ? &n.translation
+                                   : c.target_path == "rotation"  ? &n.rotation
+                                   : c.target_path == "scale"     ? &n.scale
+                                                                  : nullptr;
+      if (!slot || *slot) continue;
+      const bool rotation = c.target_path == "rotation";
+      MESHSEQ_ASSIGN_OR_RETURN(
+          Track t, load_track(check, *animation, c.sampler, rotation ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3,
+                              rotation ? 4 : 3, what));
+      t.quaternion = rotation;
+      keys += t.times.size();
+      *slot = std::move(t);
+    }
+    return load_frames(*animation, animation_index, keys);
+  }
+
+  Status load_frames(const tinygltf::Animation& animation, size_t index, uint64_t keys) {
+    const tinygltf::Value& grid = animation.extras.Get("meshseq");
+    if (grid.IsObject()) {
+      const tinygltf::Value& frames = grid.Get("frames");
+      const tinygltf::Value& rate = grid.Get("frameRate");
+      const double f = frames.IsNumber() ? frames.GetNumberAsDouble() : -1.0;
+      const double fps = rate.IsNumber() ? rate.GetNumberAsDouble() : -1.0;
+      if (!(f >= 1.0) || f != std::floor(f) || !(fps > 0.0) || !std::isfinite(fps)) {
+        return Corrupt("{}: animation {}: extras.meshseq needs frames >= 1 and frameRate > 0", path_, index);
+      }
+      if (f > static_cast<double>(std::min(kMaxGridFrames, kMaxFramesPerKey * std::max<uint64_t>(keys, 1)))) {
+        return LimitExceeded("{}: animation {}: extras.meshseq claims {} frames for {} keys", path_, index, f, keys);
+      }
+      info_.frame_count = static_cast<uint32_t>(f);
+      info_.frame_rate = fps;
+      info_.start_time = 0.0;
+      times_.resize(info_.frame_count);
+      for (uint32_t k = 0; k < info_.frame_count; ++k) {
+        times_[k] = static_cast<float>(static_cast<double>(k) / fps);
       }
       return {};
     }
-    if (channel->sampler < 0 || size_t(channel->sampler) >= animation->samplers.size()) {
-      return Corrupt("{}: animation channel uses sampler {}, which does not exist", path_, channel->sampler);
+    std::set<float> union_times;
+    for (const Drawable& d : drawables_) {
+      if (d.weights) union_times.insert(d.weights->times.begin(), d.weights->times.end());
     }
-    const tinygltf::AnimationSampler& sampler = animation->samplers[size_t(channel->sampler)];
-    MESHSEQ_ASSIGN_OR_RETURN(AccessorView times, check.accessor(sampler.input, TINYGLTF_TYPE_SCALAR,
-                                                                {TINYGLTF_COMPONENT_TYPE_FLOAT}, "key times"));
-    MESHSEQ_ASSIGN_OR_RETURN(weights_,
-                             check.accessor(sampler.output, TINYGLTF_TYPE_SCALAR,
-                                            {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
-                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_COMPONENT_TYPE_BYTE,
-                                             TINYGLTF_COMPONENT_TYPE_SHORT},
-                                            "weights"));
-    const size_t keys = times.count;
-    if (keys == 0) return Corrupt("{}: the weights animation has no key", path_);
-    if (keys > UINT32_MAX) return LimitExceeded("{}: more than 2^32 key times", path_);
-    if (sampler.interpolation == "CUBICSPLINE") {
-      weights_per_key_ = 3 * t;  // in-tangents, values, out-tangents
-      weights_offset_ = t;
-    } else if (sampler.interpolation.empty() || sampler.interpolation == "LINEAR" || sampler.interpolation == "STEP") {
-      weights_per_key_ = t;
-      weights_offset_ = 0;
-    } else {
-      return Unsupported("{}: interpolation \"{}\"", path_, sampler.interpolation);
+    if (union_times.empty()) {
+      info_.frame_count = 1;
+      return {};
     }
-    const std::optional<uint64_t> need = checked_mul(keys, weights_per_key_);
-    if (!need || *need != weights_.count) {
-      return Corrupt("{}: the weights accessor has {} values, {} keys x {} morph targets need {}", path_,
-                     weights_.count, keys, t, need ? *need : 0);
-    }
-    std::vector<float> key_times(keys);
-    times.read_floats(0, keys, key_times.data());
-    animated_ = true;
-    info_.frame_count = static_cast<uint32_t>(keys);
-    info_.frame_rate = frame_rate_from_times(key_times);
-    info_.start_time = std::isfinite(key_times[0]) ? key_times[0] : 0.0;
+    if (union_times.size() > UINT32_MAX) return LimitExceeded("{}: more than 2^32 key times", path_);
+    times_.assign(union_times.begin(), union_times.end());
+    info_.frame_count = static_cast<uint32_t>(times_.size());
+    info_.frame_rate = frame_rate_from_times(times_);
+    info_.start_time = times_[0];
     return {};
   }
 
-  std::string path_;
-  uint64_t bytes_;
-  tinygltf::Model model_;  // owns the buffers the accessor views point into
+  // The node's local matrix at time t: its matrix, or its translation,
+  // rotation and scale with the animated ones sampled.
+  Matrix4 local_matrix(int node, float t) const {
+    const tinygltf::Node& n = m_.nodes[size_t(node)];
+    const auto tracks = node_tracks_.find(node);
+    const bool animated = tracks != node_tracks_.end();
+    if (n.matrix.size() == 16 && !animated) {
+      Matrix4 m;
+      std::copy(n.matrix.begin(), n.matrix.end(), m.begin());
+      return m;
+    }
+    std::array<double, 3> tr{0, 0, 0}, sc{1, 1, 1};
+    std::array<double, 4> ro{0, 0, 0, 1};
+    if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), tr.begin());
+    if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), ro.begin());
+    if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), sc.begin());
+    if (animated) {
+      float v[4];
+      const NodeTracks& nt = tracks->second;
+      if (nt.translation) {
+        nt.translation->sample(t, v);
+        tr = {v[0], v[1], v[2]};
+      }
+      if (nt.rotation) {
+        nt.rotation->sample(t, v);
+        ro = {v[0], v[1], v[2], v[3]};
+      }
+      if (nt.scale) {
+        nt.scale->sample(t, v);
+        sc = {v[0], v[1], v[2]};
+      }
+    }
+    if (tr == std::array<double, 3>{0, 0, 0} && sc == std::array<double, 3>{1, 1, 1} &&
+        ro == std::array<double, 4>{0, 0, 0, 1}) {
+      return identity_matrix();
+    }
+    return trs_matrix(tr, ro, sc);
+  }
+
+  Matrix4 world_matrix(const Drawable& d, float t) const {
+    Matrix4 m = identity_matrix();
+    for (int node : d.chain) {
+      const Matrix4 local = local_matrix(node, t);
+      if (!is_identity(local)) m = is_identity(m) ? local : multiply(m, local);
+    }
+    return m;
+  }
+
+  // Shown: a finite transform that does not collapse the mesh.
+  static bool shows(const Matrix4& m) {
+    const double det =
+        m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
+    return std::isfinite(det) && det != 0.0;
+  }
+
+  GltfDocument doc_;
+  const std::string& path_;
+  const tinygltf::Model& m_;
   SequenceInfo info_;
   Connectivity connectivity_;
-  std::vector<float> base_;
-  std::vector<AccessorView> targets_;
-  bool animated_ = false;
-  AccessorView weights_;
-  size_t weights_per_key_ = 0;
-  size_t weights_offset_ = 0;
-  std::vector<float> static_weights_;
+  std::vector<MeshData> meshes_;
+  std::vector<Drawable> drawables_;
+  std::map<int, NodeTracks> node_tracks_;
+  std::vector<float> times_;  // per frame (empty: one frame at time 0)
   std::vector<float> weights_row_;
   std::vector<float> delta_;
 };
+
+StatusOr<std::unique_ptr<FormatSource>> open_document(const std::string& path, bool binary, std::vector<uint8_t> bytes,
+                                                      const SourceOptions& options) {
+  MESHSEQ_ASSIGN_OR_RETURN(GltfDocument doc, load_gltf_document(path, binary, std::move(bytes)));
+  auto source = std::make_unique<GltfSource>(std::move(doc));
+  MESHSEQ_RETURN_IF_ERROR(source->load(options));
+  return std::unique_ptr<FormatSource>(std::move(source));
+}
 
 // ---------------------------------------------------------------------------
 // Writer.
@@ -684,33 +669,7 @@ class GltfSink final : public FrameSink {
 StatusOr<std::unique_ptr<FormatSource>> open_gltf_source(const std::string& path, bool binary,
                                                          const SourceOptions& options) {
   MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_file(path, kMaxFileBytes));
-  if (binary) MESHSEQ_RETURN_IF_ERROR(check_glb(path, bytes));
-  FileAccess access;
-  tinygltf::Model model;
-  std::string err, warn;
-  bool ok = false;
-  try {
-    tinygltf::TinyGLTF loader;
-    loader.SetImageLoader(&skip_image, nullptr);
-    loader.SetFsCallbacks({&fs_exists, &fs_expand, &fs_read, &fs_write, &access});
-    const std::string base_dir = fs::path(path).parent_path().string();
-    if (binary) {
-      ok = loader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
-                                       base_dir);
-    } else {
-      ok = loader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
-                                      static_cast<unsigned int>(bytes.size()), base_dir);
-    }
-  } catch (const std::exception& e) {
-    return Corrupt("{}: invalid glTF: {}", path, e.what());
-  } catch (...) {
-    return Corrupt("{}: invalid glTF", path);
-  }
-  if (!ok) return Corrupt("{}: invalid glTF: {}", path, one_line(err.empty() ? warn : err));
-  auto source = std::make_unique<GltfSource>(path, bytes.size() + access.bytes);
-  bytes = {};
-  MESHSEQ_RETURN_IF_ERROR(source->load(std::move(model), options));
-  return std::unique_ptr<FormatSource>(std::move(source));
+  return open_document(path, binary, std::move(bytes), options);
 }
 
 StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, bool binary, const SequenceInfo& info,
@@ -739,3 +698,16 @@ StatusOr<std::unique_ptr<FrameSink>> open_gltf_sink(const std::string& path, boo
 }
 
 }  // namespace meshseq::io::internal
+
+namespace meshseq::io {
+
+StatusOr<std::unique_ptr<FrameSource>> open_gltf_bytes(std::vector<uint8_t> bytes, bool binary,
+                                                       const std::string& name) {
+  return no_throw(name, [&]() -> StatusOr<std::unique_ptr<FrameSource>> {
+    MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<internal::FormatSource> inner,
+                             internal::open_document(name, binary, std::move(bytes), SourceOptions{}));
+    return internal::make_checked_source(std::move(inner), name);
+  });
+}
+
+}  // namespace meshseq::io

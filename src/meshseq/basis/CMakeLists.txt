@@ -1,0 +1,3 @@
+# The glTF basis coder: principal components of the frames (pca.h) as morph
+# targets, quantized and rate-controlled (gltf_basis.h).
+target_sources(meshseq_lib PRIVATE pca.cpp)
