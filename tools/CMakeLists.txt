@@ -7,6 +7,7 @@ add_executable(meshseq
   cmd_info.cpp
   cmd_eval.cpp
   cmd_encode.cpp
+  cmd_encode_gltf.cpp
   cmd_decode.cpp
   cmd_demo.cpp
   cmd_view.cpp

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
+#include "encode_gltf.h"
 #include "meshseq/codec/encoder.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/formats.h"
@@ -18,11 +19,22 @@ struct EncodeArgs {
   std::string input, mesh, output, report_path, rate_plan;
   codec::EncoderOptions options;
   bool overwrite = false, verbose = false, no_compensation = false, drop_vertex_order = false;
+  // glTF output (encode_gltf.h); given_for_gltf: --gltf-compression or --normals was given.
+  std::string gltf_compression = "meshopt";
+  bool normals = false, given_for_gltf = false;
+  uint32_t gltf_range_frames = 512, gltf_targets = 128;
 };
 
 int run_encode(const EncodeArgs& a) {
-  if (io::format_from_path(a.output).ok() && *io::format_from_path(a.output) != io::Format::kMsq) {
-    return usage_error("encode writes .msq files; use `meshseq convert` for " + a.output);
+  const StatusOr<io::Format> format = io::format_from_path(a.output);
+  if (format.ok() && (*format == io::Format::kGlb || *format == io::Format::kGltf)) {
+    return run_encode_gltf({a.input, a.mesh, a.output, a.report_path, a.options.target_bpvf, a.options.target_kg,
+                            a.options.quality, a.gltf_compression, a.normals, a.gltf_range_frames, a.gltf_targets,
+                            a.overwrite});
+  }
+  if (a.given_for_gltf) return usage_error("--gltf-* options and --normals are for .glb and .gltf outputs");
+  if (format.ok() && *format != io::Format::kMsq) {
+    return usage_error("encode writes .msq, .glb or .gltf files; use `meshseq convert` for " + a.output);
   }
   if (Status s = check_output_path(a.output, a.overwrite); !s.ok()) return report(s);
   if (!a.report_path.empty()) {
@@ -62,11 +74,13 @@ int run_encode(const EncodeArgs& a) {
 
 void add_encode(CLI::App& app, Action& action) {
   auto a = std::make_shared<EncodeArgs>();
-  auto* cmd = app.add_subcommand("encode", "Compress an animation into a .msq file");
+  auto* cmd =
+      app.add_subcommand("encode", "Compress an animation into a .msq file (or a .glb/.gltf morph-target basis)");
   cmd->add_option("-i,--input", a->input, "Input animation (.pc2, .mdd, .glb, .gltf, OBJ folder or pattern)")
       ->required();
   cmd->add_option("--mesh", a->mesh, "OBJ giving the connectivity of a point cache");
-  cmd->add_option("-o,--output", a->output, "Output .msq file")->required();
+  cmd->add_option("-o,--output", a->output, "Output .msq file, or .glb / .gltf (a morph-target basis viewers play)")
+      ->required();
   auto* bpvf = cmd->add_option("--bpvf", a->options.target_bpvf,
                                "Target rate in bits per vertex per frame (every byte of the file counted)");
   auto* kg = cmd->add_option("--kg", a->options.target_kg, "Target KG error in percent");
@@ -98,9 +112,26 @@ void add_encode(CLI::App& app, Action& action) {
   cmd->add_flag("--keep-model", a->options.keep_model,
                 "Keep the allocation's model (per subband: GGD parameters, predicted bits) in the file for "
                 "`meshseq info` (an 'M' chunk that decoders skip; about 130 bytes per GOF, counted in --bpvf)");
+  auto* gltf_compression =
+      cmd->add_option("--gltf-compression", a->gltf_compression,
+                      "glTF output: meshopt (KHR_mesh_quantization + EXT_meshopt_compression, the default), "
+                      "quantize (KHR_mesh_quantization only) or none (plain float, for importers without them)")
+          ->check(CLI::IsMember({"meshopt", "quantize", "none"}));
+  auto* normals = cmd->add_flag("--normals", a->normals, "glTF output: store normals (viewers compute them otherwise)");
+  auto* range_frames = cmd->add_option("--gltf-range-frames", a->gltf_range_frames,
+                                       "glTF output: frames per basis at most (longer sequences get several, one "
+                                       "node each)")
+                           ->capture_default_str();
+  auto* targets = cmd->add_option("--gltf-targets", a->gltf_targets,
+                                  "glTF output: morph targets per basis at most (1..256; a basis that needs more is "
+                                  "split in two)")
+                      ->capture_default_str();
   cmd->add_flag("-y,--overwrite", a->overwrite, "Overwrite existing outputs");
   cmd->add_flag("-v,--verbose", a->verbose, "Show progress");
-  cmd->callback([a, &action] { action = [a] { return run_encode(*a); }; });
+  cmd->callback([a, &action, gltf_compression, normals, range_frames, targets] {
+    a->given_for_gltf = gltf_compression->count() + normals->count() + range_frames->count() + targets->count() > 0;
+    action = [a] { return run_encode(*a); };
+  });
 }
 
 }  // namespace meshseq::cli

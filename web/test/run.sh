@@ -6,28 +6,40 @@
 #   run.sh prepare   encode the test files (generated sample, chicken)
 #   run.sh node      the WASM decoder against the native one (Node)
 #   run.sh browser   the viewer in headless Chromium (playwright-core)
+#   run.sh gltf      meshseq's glTF basis files played by three.js in headless
+#                    Chromium against meshseq's evaluation (no WASM needed)
 set -euo pipefail
 web=$(cd "$(dirname "$0")/.." && pwd)
-step=${1:?usage: run.sh prepare|node|browser}
+step=${1:?usage: run.sh prepare|node|browser|gltf}
 skip() {
   echo "SKIPPED: $*"
   exit 77
 }
 [ -x "${MESHSEQ_BINARY:-}" ] || skip "the meshseq binary is not built (${MESHSEQ_BINARY:-MESHSEQ_BINARY unset})"
 command -v node >/dev/null || skip "node not found (apt-get install nodejs; scripts/deps.sh installs it)"
-[ -f "$web/dist/msq_wasm.wasm" ] || skip "the WASM decoder is not built (web/dist/msq_wasm.wasm): \
+need_wasm() {
+  [ -f "$web/dist/msq_wasm.wasm" ] || skip "the WASM decoder is not built (web/dist/msq_wasm.wasm): \
 install emscripten (scripts/deps.sh) and rebuild (scripts/build.sh or scripts/build_wasm.sh)"
+}
+need_browser() {
+  [ -d "$web/node_modules/three" ] && [ -d "$web/node_modules/playwright-core" ] ||
+    skip "three / playwright-core are not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
+  chromium=${MESHSEQ_CHROMIUM:-/usr/bin/chromium}
+  [ -x "$chromium" ] || skip "chromium not found at $chromium (apt-get install chromium; scripts/deps.sh installs it)"
+}
+[ "$step" = gltf ] || need_wasm
 case $step in
   prepare) exec "$web/test/prepare.sh" ;;
   # Emscripten 3.1.6's glue under Node 20 wants --no-experimental-fetch; our
   # module hands it the binary, but keep the documented setting.
   node) exec node --no-experimental-fetch --test "$web/test/wasm_decoder.test.mjs" "$web/test/reference.test.mjs" ;;
   browser)
-    [ -d "$web/node_modules/three" ] && [ -d "$web/node_modules/playwright-core" ] ||
-      skip "three / playwright-core are not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
-    chromium=${MESHSEQ_CHROMIUM:-/usr/bin/chromium}
-    [ -x "$chromium" ] || skip "chromium not found at $chromium (apt-get install chromium; scripts/deps.sh installs it)"
+    need_browser
     exec node --test "$web/test/browser.test.mjs"
+    ;;
+  gltf)
+    need_browser
+    exec node --test "$web/test/gltf_playback.test.mjs"
     ;;
   *) echo "run.sh: unknown step $step" >&2; exit 2 ;;
 esac

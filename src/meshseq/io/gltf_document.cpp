@@ -460,6 +460,7 @@ StatusOr<GltfDocument> load_gltf_document(const std::string& path, bool binary, 
   if (binary) MESHSEQ_RETURN_IF_ERROR(check_glb(path, bytes, &json_length));
   GltfDocument doc;
   doc.path = path;
+  const uint64_t original_bytes = bytes.size();
   PrePass pre;
   {
     const auto* text = reinterpret_cast<const char*>(bytes.data() + (binary ? 20 : 0));
@@ -489,7 +490,7 @@ StatusOr<GltfDocument> load_gltf_document(const std::string& path, bool binary, 
     return Corrupt("{}: invalid glTF", path);
   }
   if (!ok) return Corrupt("{}: invalid glTF: {}", path, one_line(err.empty() ? warn : err));
-  doc.file_bytes = bytes.size() + access.bytes;
+  doc.file_bytes = original_bytes + access.bytes;
   MESHSEQ_RETURN_IF_ERROR(decode_meshopt_views(pre, &doc));
   return doc;
 }

@@ -54,7 +54,8 @@ struct MorphRange {
   // normalized, q / 32767).
   std::vector<float> base;
   std::vector<int16_t> base_quantized;
-  std::vector<int8_t> base_normals;  // 3V NORMAL, int8 normalized; or empty
+  // 3V unit NORMAL (int8 normalized in the file when quantized), or empty.
+  std::vector<float> base_normals;
   std::vector<MorphTarget> targets;
   // Frame numbers of the weight keys (absolute, increasing, the first one
   // first_frame; the last one the range's last frame or the next range's

@@ -251,17 +251,22 @@ void add_vertex_views(const MorphAsset& a, Builder& b, ViewSet* views) {
   } else {
     std::vector<float> base;
     for (const MorphRange& r : a.ranges) base.insert(base.end(), r.base.begin(), r.base.end());
-    views->base = b.view(as_bytes(base), a.ranges.size() * v, 12, true, kArrayBuffer, false);
+    views->base = b.view(as_bytes(base), a.ranges.size() * v, 12, true, kArrayBuffer, true);
   }
   std::vector<int16_t> t16;
   std::vector<int8_t> t8;
   std::vector<float> tf;
   std::vector<uint32_t> nt;
   std::vector<int8_t> n8;
+  std::vector<float> nf;
   for (const MorphRange& r : a.ranges) {
-    if (a.normals) {
-      const auto p = padded_vec3<int8_t>(r.base_normals);
+    if (a.normals && quantized) {
+      std::vector<int16_t> q(r.base_normals.size());
+      for (size_t i = 0; i < q.size(); ++i) q[i] = static_cast<int16_t>(std::nearbyint(r.base_normals[i] * 127.0f));
+      const auto p = padded_vec3<int8_t>(q);
       n8.insert(n8.end(), p.begin(), p.end());
+    } else if (a.normals) {
+      nf.insert(nf.end(), r.base_normals.begin(), r.base_normals.end());
     }
     for (const MorphTarget& t : r.targets) {
       if (t.bits == 16) {
@@ -286,11 +291,12 @@ void add_vertex_views(const MorphAsset& a, Builder& b, ViewSet* views) {
   }
   if (!t16.empty()) views->targets16 = b.view(as_bytes(t16), t16.size() / 4, 8, true, kArrayBuffer, true);
   if (!t8.empty()) views->targets8 = b.view(as_bytes(t8), t8.size() / 4, 4, true, kArrayBuffer, true);
-  if (!tf.empty()) views->targets_float = b.view(as_bytes(tf), tf.size() / 3, 12, true, kArrayBuffer, false);
+  if (!tf.empty()) views->targets_float = b.view(as_bytes(tf), tf.size() / 3, 12, true, kArrayBuffer, true);
   if (!n8.empty()) views->normals = b.view(as_bytes(n8), n8.size() / 4, 4, true, kArrayBuffer, true);
+  if (!nf.empty()) views->normals = b.view(as_bytes(nf), nf.size() / 3, 12, true, kArrayBuffer, true);
   if (!nt.empty()) {
     views->normal_targets =
-        b.view(as_bytes(nt), nt.size() / 3, 12, true, kArrayBuffer, false,
+        b.view(as_bytes(nt), nt.size() / 3, 12, true, kArrayBuffer, true,
                a.compression == GltfCompression::kMeshopt ? MeshoptFilter::kExponential : MeshoptFilter::kNone);
   }
 }
@@ -322,7 +328,10 @@ json build_meshes(const MorphAsset& a, Builder& b, const ViewSet& views, int ind
     auto [lo, hi] = quantized ? bounds3<int16_t>(r.base_quantized) : bounds3<float>(r.base);
     prim["attributes"]["POSITION"] =
         b.accessor(views.base, ri * v * stride, quantized ? kShort : kFloat, "VEC3", v, quantized, lo, hi);
-    if (a.normals) prim["attributes"]["NORMAL"] = b.accessor(views.normals, ri * v * 4, kByte, "VEC3", v, true);
+    if (a.normals) {
+      prim["attributes"]["NORMAL"] = quantized ? b.accessor(views.normals, ri * v * 4, kByte, "VEC3", v, true)
+                                               : b.accessor(views.normals, ri * v * 12, kFloat, "VEC3", v);
+    }
     json targets = json::array();
     for (const MorphTarget& t : r.targets) {
       json target;
