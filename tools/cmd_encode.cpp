@@ -22,7 +22,7 @@ struct EncodeArgs {
   // glTF output (encode_gltf.h); given_for_gltf: --gltf-compression or --normals was given.
   std::string gltf_compression = "meshopt";
   bool normals = false, given_for_gltf = false;
-  uint32_t gltf_range_frames = 512, gltf_targets = 128;
+  uint32_t gltf_range_frames = 512, gltf_targets = 256;
 };
 
 int run_encode(const EncodeArgs& a) {

@@ -15,7 +15,7 @@ struct EncodeGltfRequest {
   double quality = 10.0;
   std::string compression = "meshopt";  // meshopt, quantize or none
   bool normals = false;
-  uint32_t range_frames = 512, max_targets = 128;  // GltfBasisOptions' max_range_frames, max_targets
+  uint32_t range_frames = 512, max_targets = 256;  // GltfBasisOptions' max_range_frames, max_targets
   bool overwrite = false;
 };
 

@@ -19,7 +19,7 @@ namespace meshseq::basis::internal {
 // per bit).
 inline constexpr double kLambdaPerStep2 = 0.11552453009332421;  // ln 2 / 6
 // JSON bytes one more morph target costs (its accessor with min and max).
-inline constexpr double kTargetJsonBytes = 110.0;
+inline constexpr double kTargetJsonBytes = 190.0;
 
 struct RangeModel {
   uint32_t first = 0;  // frames shown: [first, first + shown)
@@ -29,12 +29,13 @@ struct RangeModel {
   std::vector<double> max_u;  // per component, max |u_ij|
   std::vector<double> max_c;  // per component, max |s_j v_j(t)|
   double tail_energy = 0.0;   // the energy of the components not computed
-  // The node's dequantization (float values) and the quantized mean shape.
+  // The node's dequantization (float values): the translation, and the
+  // smallest scale (the mean shape's half extent; the base may take a larger
+  // one, build_range()).
   double scale = 1.0;
   std::array<double, 3> translation{};
-  std::vector<int16_t> base_quantized;
   std::vector<float> base;  // the mean shape in float (none)
-  double base_error = 0.0;  // squared error of the quantized mean over the shown frames
+  double base_error = 0.0;  // squared error of `base` over the shown frames (none)
   // With --normals: the mean shape's vertex normals, and per frame of the
   // span the input's.
   std::vector<float> mean_normals;

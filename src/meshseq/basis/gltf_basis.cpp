@@ -65,7 +65,18 @@ class Coder {
     for (int round = 0;; ++round) {
       built = rate_control();
       if (!built.ok()) return built.status();
-      if (round == kMaxSplitRounds || !split_where_wanted(*built)) break;
+      if (round == kMaxSplitRounds) break;
+      // Split the ranges that want more targets, where that lowers D + lambda R
+      // at the step found.
+      std::vector<RangeModel> unsplit = models_;
+      if (!split_where_wanted(*built)) break;
+      MESHSEQ_ASSIGN_OR_RETURN(Built split, build(built->delta));
+      const double lambda = internal::kLambdaPerStep2 * built->delta * built->delta;
+      if (split.distortion + lambda * 8.0 * double(split.bytes.size()) >=
+          built->distortion + lambda * 8.0 * double(built->bytes.size())) {
+        models_ = std::move(unsplit);
+        break;
+      }
     }
     GltfBasisResult r;
     MESHSEQ_ASSIGN_OR_RETURN(r.error, measure(built->bytes));

@@ -49,9 +49,8 @@ struct GltfBasisOptions {
   io::GltfCompression compression = io::GltfCompression::kMeshopt;
   bool normals = false;  // NORMAL in the base and the targets (viewers compute them otherwise)
   // Morph targets per range: three.js keeps a mesh's targets in a texture
-  // array of at most 256 layers on every WebGL 2 device; 128 keeps a range's
-  // float weights within two meshopt elements of 256 bytes.
-  uint32_t max_targets = 128;
+  // array, one layer each, and WebGL 2 guarantees 256 layers.
+  uint32_t max_targets = 256;
   // Frames per range at most (the PCA costs 3V x frames^2).
   uint32_t max_range_frames = 512;
 };

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <queue>
 #include <tuple>
 
@@ -20,6 +21,10 @@ constexpr uint32_t kMaxKeyGap = 32;
 // Normal targets: their step in weight units makes a weight of its largest
 // magnitude move a normal by at most 1 / kNormalSteps.
 constexpr double kNormalSteps = 128.0;
+// Float weights in one meshopt element (its 256 bytes).
+constexpr size_t kWeightsPerElement = 64;
+// The target steps tried around Delta / s_j with meshopt.
+constexpr double kStepFactors[] = {0.5, 0.7071067811865476, 1.0, 1.4142135623730951, 2.0};
 
 float dequantize(int16_t q, int n) { return std::fmax(static_cast<float>(q) / static_cast<float>(n), -1.0f); }
 
@@ -43,10 +48,13 @@ std::vector<uint8_t> padded(const std::vector<int16_t>& q, int bits) {
   return out;
 }
 
-Candidate quantize_component(const RangeModel& m, size_t j, double delta, GltfCompression compression) {
+// Component j with target step du (in u units; ignored without quantization)
+// and weights on a grid of about delta in position units (meshopt).
+Candidate quantize_component(const RangeModel& m, size_t j, double delta, double du, double scale,
+                             GltfCompression compression) {
   const size_t n = m.pca.rows, span = m.span;
   const double* u = m.pca.u_row(j);
-  const double s = m.pca.singular[j], mu = m.max_u[j];
+  const double mu = m.max_u[j];
   Candidate c;
   c.weights.resize(span);
   std::vector<double> d(n);  // the target in world units per unit weight
@@ -60,21 +68,20 @@ Candidate quantize_component(const RangeModel& m, size_t j, double delta, GltfCo
     }
     for (size_t t = 0; t < span; ++t) c.weights[t] = static_cast<float>(m.pca.coefficient(j, t) / amplitude);
   } else {
-    // The step of u_j: Delta / s_j, within the range of the type chosen.
-    double du = delta / s;
-    int range = mu <= 127.0 * du ? 127 : 32767;
-    if (compression == GltfCompression::kQuantize || mu > 32767.0 * du) du = mu / range;  // the type's full range
+    // int8 when the step allows, within the type's range.
+    const int range = mu <= 127.0 * du ? 127 : 32767;
+    du = std::max(du, mu / range);
     if (!(du > 0.0)) du = 1.0;
     c.target.bits = range == 127 ? 8 : 16;
     c.target.quantized.resize(n);
     for (size_t i = 0; i < n; ++i) {
       const double q = std::clamp(std::nearbyint(u[i] / du), -double(range), double(range));
       c.target.quantized[i] = static_cast<int16_t>(q);
-      d[i] = m.scale * dequantize(c.target.quantized[i], range);
+      d[i] = scale * dequantize(c.target.quantized[i], range);
     }
     // w = c du range / S makes S w d = c u; with meshopt, w on a power-of-two
     // grid of about Delta in position units.
-    const double to_weight = du * range / m.scale;
+    const double to_weight = du * range / scale;
     const double step = std::exp2(std::clamp(std::floor(std::log2(delta * to_weight)), -100.0, 100.0));
     const bool grid = compression == GltfCompression::kMeshopt && std::isfinite(step);
     for (size_t t = 0; t < span; ++t) {
@@ -109,6 +116,76 @@ Candidate quantize_component(const RangeModel& m, size_t j, double delta, GltfCo
   c.bits = 8.0 * (target_bytes + weight_bytes + kTargetJsonBytes);
   c.weight_bits = 8.0 * weight_bytes / double(span);
   return c;
+}
+
+// Component j at the target step that minimises error + lambda bits: with
+// meshopt around Delta / s_j (the high-rate optimum, which the codec's 0, 2,
+// 4 or 8 bits per byte only approximate); with quantize int8 or int16 at
+// full range (the rate is the type's); without quantization, float.
+Candidate best_component(const RangeModel& m, size_t j, double delta, double lambda, double scale,
+                         GltfCompression compression) {
+  const double nominal = delta / m.pca.singular[j], mu = m.max_u[j];
+  std::vector<double> steps;
+  if (compression == GltfCompression::kMeshopt) {
+    for (double f : kStepFactors) steps.push_back(nominal * f);
+  } else if (compression == GltfCompression::kQuantize) {
+    steps = {mu / 32767.0};
+    if (mu <= 127.0 * nominal) steps.push_back(mu / 127.0);
+  } else {
+    steps = {nominal};
+  }
+  std::optional<Candidate> best;
+  for (double du : steps) {
+    Candidate c = quantize_component(m, j, delta, du, scale, compression);
+    if (!best || c.error + lambda * c.bits < best->error + lambda * best->bits) best = std::move(c);
+  }
+  return std::move(*best);
+}
+
+// The quantized mean shape: int16 normalized in a node of scale S. The
+// finest grid is S = the half extent; with meshopt a coarser one (S larger:
+// the stored integers smaller) where it pays, about Delta / sqrt(frames) as
+// the mean adds its error to every frame.
+struct Base {
+  double scale = 1.0;
+  std::vector<int16_t> quantized;
+  double error = 0.0;  // over the shown frames
+  double bits = 0.0;
+};
+
+Base quantize_base(const RangeModel& m, double scale) {
+  const size_t n = m.pca.rows;
+  Base b;
+  b.scale = scale;
+  b.quantized.resize(n);
+  double err = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const double q = std::nearbyint((m.pca.mean[i] - m.translation[i % 3]) / scale * 32767.0);
+    b.quantized[i] = static_cast<int16_t>(std::clamp(q, -32767.0, 32767.0));
+    const double back = scale * dequantize(b.quantized[i], 32767) + m.translation[i % 3];
+    err += (back - m.pca.mean[i]) * (back - m.pca.mean[i]);
+  }
+  b.error = err * m.shown;
+  b.bits = 8.0 * double(io::internal::meshopt_encode_attributes(padded(b.quantized, 16), n / 3, 8).size());
+  return b;
+}
+
+Base choose_base(const RangeModel& m, double delta, double lambda, GltfCompression compression) {
+  if (compression == GltfCompression::kNone) {
+    Base b;
+    b.error = m.base_error;
+    return b;
+  }
+  Base best = quantize_base(m, m.scale);
+  if (compression != GltfCompression::kMeshopt) return best;
+  const double nominal = delta / std::sqrt(double(m.shown)) * 32767.0;
+  for (double f : kStepFactors) {
+    const double scale = static_cast<float>(nominal * f);
+    if (!(scale > m.scale) || !std::isfinite(scale)) continue;
+    Base b = quantize_base(m, scale);
+    if (b.error + lambda * b.bits < best.error + lambda * best.bits) best = std::move(b);
+  }
+  return best;
 }
 
 // The squared error of the frames strictly between keys a and b when they
@@ -267,22 +344,15 @@ RangeModel model_range(const Sequence& s, uint32_t first, uint32_t shown, uint32
   }
   m.base.resize(n);
   for (size_t i = 0; i < n; ++i) m.base[i] = static_cast<float>(m.pca.mean[i]);
-  double err = 0.0;
   if (o.compression == GltfCompression::kNone) {
     m.translation = {0, 0, 0};
+    double err = 0.0;
     for (size_t i = 0; i < n; ++i) err += (m.base[i] - m.pca.mean[i]) * (m.base[i] - m.pca.mean[i]);
+    m.base_error = err * shown;
   } else {
     // Rounded up as a float so that the extreme vertices stay within +-1.
     m.scale = half > 0.0 ? std::nextafter(static_cast<float>(half), INFINITY) : 1.0;
-    m.base_quantized.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      const double q = std::nearbyint((m.pca.mean[i] - m.translation[i % 3]) / m.scale * 32767.0);
-      m.base_quantized[i] = static_cast<int16_t>(std::clamp(q, -32767.0, 32767.0));
-      const double back = m.scale * dequantize(m.base_quantized[i], 32767) + m.translation[i % 3];
-      err += (back - m.pca.mean[i]) * (back - m.pca.mean[i]);
-    }
   }
-  m.base_error = err * shown;
   if (o.normals) {
     m.mean_normals.resize(n);
     vertex_normals(m.base, s.connectivity, m.mean_normals);
@@ -300,11 +370,20 @@ RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions
   const bool meshopt = o.compression == GltfCompression::kMeshopt;
   std::vector<Candidate> cand;
   cand.reserve(kc);
-  for (size_t j = 0; j < kc; ++j) cand.push_back(quantize_component(m, j, delta, o.compression));
-  // K: the minimum of J(K) = sum_{j<K} (error_j + lambda bits_j) + sum_{j>=K} s_j^2.
-  const size_t kmax = std::min<size_t>(o.max_targets, kc);
-  std::vector<double> cost(kc + 1, 0.0);  // J(K) less the constant sum of all s_j^2
+  const Base base = choose_base(m, delta, lambda, o.compression);
+  // Components in order while one could still pay for itself: its energy
+  // above half the cheapest rate seen (the energies fall, the rates do not).
+  double cheapest = INFINITY;
   for (size_t j = 0; j < kc; ++j) {
+    if (j > 0 && m.pca.singular[j] * m.pca.singular[j] < 0.5 * lambda * cheapest) break;
+    cand.push_back(best_component(m, j, delta, lambda, base.scale, o.compression));
+    cheapest = std::min(cheapest, cand.back().bits);
+  }
+  const size_t evaluated = cand.size();
+  // K: the minimum of J(K) = sum_{j<K} (error_j + lambda bits_j) + sum_{j>=K} s_j^2.
+  const size_t kmax = std::min<size_t>(o.max_targets, evaluated);
+  std::vector<double> cost(evaluated + 1, 0.0);  // J(K) less the constant sum of all s_j^2
+  for (size_t j = 0; j < evaluated; ++j) {
     const double s2 = m.pca.singular[j] * m.pca.singular[j];
     cost[j + 1] = cost[j] + cand[j].error + lambda * cand[j].bits - s2;
   }
@@ -312,11 +391,15 @@ RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions
   for (size_t kk = k; kk <= kmax; ++kk) {
     if (cost[kk] < cost[k]) k = kk;
   }
-  // Over 64 float weights a key no longer fits one meshopt element: an even
-  // K halves it.
-  if (meshopt && k > 64 && k % 2) k = k + 1 <= kmax ? k + 1 : k - 1;
+  // Over 64 float weights a key no longer fits one meshopt element (256
+  // bytes): K a multiple of the elements a key needs splits it evenly.
+  if (meshopt && k > kWeightsPerElement) {
+    const size_t parts = (k + kWeightsPerElement - 1) / kWeightsPerElement;
+    const size_t down = k - k % parts, up = down + parts;
+    if (k % parts) k = up <= kmax && cost[up] < cost[down] ? up : down;
+  }
   RangeBuild out;
-  out.wants_more = k == o.max_targets && kc > k && cost[k + 1] < cost[k];
+  out.wants_more = k == o.max_targets && evaluated > k && cost[k + 1] < cost[k];
 
   double weight_bits = 32.0;  // the key's time
   for (size_t j = 0; j < k; ++j) weight_bits += cand[j].weight_bits;
@@ -326,14 +409,14 @@ RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions
   io::MorphRange& r = out.range;
   r.first_frame = m.first;
   r.frame_count = m.shown;
-  r.scale = m.scale;
+  r.scale = base.scale;
   r.translation = m.translation;
   if (o.compression == GltfCompression::kNone) {
     r.base = m.base;
   } else {
-    r.base_quantized = m.base_quantized;
+    r.base_quantized = base.quantized;
   }
-  double distortion = m.base_error + m.tail_energy + interpolation;
+  double distortion = base.error + m.tail_energy + interpolation;
   for (size_t j = 0; j < kc; ++j) {
     distortion += j < k ? cand[j].error : m.pca.singular[j] * m.pca.singular[j];
   }

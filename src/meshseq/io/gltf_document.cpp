@@ -336,13 +336,46 @@ int gltf_component_size(int type) {
   }
 }
 
+namespace {
+
+// Dense elements of one component type: the type chosen once, not per value
+// (frames of morph targets are read this way).
+template <typename T>
+void read_dense(const uint8_t* data, size_t stride, size_t n, int components, float scale, bool clamp, float* out) {
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* p = data + i * stride;
+    for (int c = 0; c < components; ++c) {
+      T v;
+      std::memcpy(&v, p + sizeof(T) * size_t(c), sizeof(T));
+      float f = static_cast<float>(v);
+      if (scale != 1.0f) f = f / scale;
+      out[i * size_t(components) + size_t(c)] = clamp ? std::fmax(f, -1.0f) : f;
+    }
+  }
+}
+
+}  // namespace
+
 void AccessorView::read_floats(size_t first, size_t n, float* out) const {
   const int cs = gltf_component_size(component_type);
-  for (size_t i = 0; i < n; ++i) {
-    for (int c = 0; c < components; ++c) {
-      out[i * components + c] =
-          data ? read_float(data + (first + i) * stride + size_t(c) * cs, component_type, normalized) : 0.0f;
-    }
+  const uint8_t* at = data ? data + first * stride : nullptr;
+  switch (data ? component_type : -1) {
+    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+      read_dense<float>(at, stride, n, components, 1.0f, false, out);
+      break;
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+      read_dense<int8_t>(at, stride, n, components, normalized ? 127.0f : 1.0f, normalized, out);
+      break;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+      read_dense<int16_t>(at, stride, n, components, normalized ? 32767.0f : 1.0f, normalized, out);
+      break;
+    default:
+      for (size_t i = 0; i < n; ++i) {
+        for (int c = 0; c < components; ++c) {
+          out[i * components + c] =
+              data ? read_float(data + (first + i) * stride + size_t(c) * cs, component_type, normalized) : 0.0f;
+        }
+      }
   }
   const size_t isize = size_t(gltf_component_size(sparse_index_type));
   for (size_t s = 0; s < sparse_count; ++s) {

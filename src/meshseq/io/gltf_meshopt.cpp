@@ -124,6 +124,12 @@ std::vector<uint8_t> meshopt_encode_triangles(std::span<const uint32_t> indices,
   return out;
 }
 
+std::vector<uint8_t> meshopt_encode_index_sequence(std::span<const uint32_t> indices, size_t vertex_count) {
+  std::vector<uint8_t> out(meshopt_encodeIndexSequenceBound(indices.size(), vertex_count));
+  out.resize(meshopt_encodeIndexSequence(out.data(), out.size(), indices.data(), indices.size()));
+  return out;
+}
+
 std::vector<uint32_t> encode_exp_columns(std::span<const float> values, size_t columns) {
   std::vector<uint32_t> out(values.size());
   if (columns == 0) return out;

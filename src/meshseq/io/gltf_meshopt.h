@@ -32,6 +32,9 @@ std::vector<uint8_t> meshopt_encode_attributes(std::span<const uint8_t> data, si
 // TRIANGLES mode (the stream does not depend on the index size the decoder
 // writes, 2 or 4 bytes).
 std::vector<uint8_t> meshopt_encode_triangles(std::span<const uint32_t> indices, size_t vertex_count);
+// INDICES mode (any index sequence; for triangles in an unoptimised order
+// often smaller than TRIANGLES).
+std::vector<uint8_t> meshopt_encode_index_sequence(std::span<const uint32_t> indices, size_t vertex_count);
 
 // The EXPONENTIAL filter's format (a 32-bit value holds a 24-bit signed
 // mantissa m and an 8-bit exponent e, value = m 2^e), for rows of `columns`

@@ -65,17 +65,28 @@ class Builder {
     if (target) v["target"] = target;
     v["byteLength"] = data.size();
     if (meshopt_ && compress) {
-      const std::vector<uint8_t> encoded =
-          triangles
-              ? internal::meshopt_encode_triangles(
-                    {reinterpret_cast<const uint32_t*>(index_scratch_.data()), index_scratch_.size()}, vertex_count_)
-              : internal::meshopt_encode_attributes(data, count, stride);
+      // Faces: the smaller of the triangle and the index-sequence codecs (the
+      // input's face order is kept, which the triangle codec is not made for).
+      std::vector<uint8_t> encoded;
+      bool sequence = false;
+      if (triangles) {
+        encoded = internal::meshopt_encode_triangles(index_scratch_, vertex_count_);
+        std::vector<uint8_t> alt = internal::meshopt_encode_index_sequence(index_scratch_, vertex_count_);
+        if (alt.size() < encoded.size()) {
+          encoded = std::move(alt);
+          sequence = true;
+        }
+      } else {
+        encoded = internal::meshopt_encode_attributes(data, count, stride);
+      }
       json e = {{"buffer", 0},
                 {"byteOffset", bin_.size()},
                 {"byteLength", encoded.size()},
                 {"byteStride", stride},
                 {"count", count},
-                {"mode", triangles ? "TRIANGLES" : "ATTRIBUTES"}};
+                {"mode", !triangles ? "ATTRIBUTES"
+                         : sequence ? "INDICES"
+                                    : "TRIANGLES"}};
       if (filter == MeshoptFilter::kExponential) e["filter"] = "EXPONENTIAL";
       bin_.insert(bin_.end(), encoded.begin(), encoded.end());
       pad4(&bin_);
