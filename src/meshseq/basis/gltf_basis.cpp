@@ -160,30 +160,34 @@ class Coder {
     return 8.0 * static_cast<double>(b.bytes.size()) / (double(s_.info.vertex_count) * s_.info.frame_count);
   }
 
-  // The largest Delta whose file meets `fits` (the error or the rate is at
-  // most the target), by bisection on log2 Delta.
+  // The Delta closest to where `fits` (the error or the rate at most the
+  // target) stops holding, by bisection on log2 Delta: the largest fitting
+  // one when fits holds below it (an error), the smallest when it holds
+  // above (a rate).
   template <typename Fits>
-  StatusOr<Built> largest_fitting(Fits fits) {
+  StatusOr<Built> boundary(Fits fits, bool fits_below) {
     double lo = kMinLogStep, hi = kMaxLogStep;
     std::optional<Built> best;
     for (int i = 0; i < kMaxBisections && hi - lo > kLogStepPrecision; ++i) {
       const double mid = (lo + hi) / 2;
       MESHSEQ_ASSIGN_OR_RETURN(Built b, build(diagonal_ * std::exp2(mid)));
-      if (fits(b)) {
+      const bool ok = fits(b);
+      if (ok == fits_below) {
         lo = mid;
-        best = std::move(b);
       } else {
         hi = mid;
       }
+      if (ok) best = std::move(b);
     }
     if (best) return std::move(*best);
-    return build(diagonal_ * std::exp2(kMinLogStep));  // the finest: nothing fits
+    // Nothing fits: the nearest end.
+    return build(diagonal_ * std::exp2(fits_below ? kMinLogStep : kMaxLogStep));
   }
 
   StatusOr<Built> rate_control() {
     if (o_.target_bpvf) {
       const double target = *o_.target_bpvf;
-      return largest_fitting([&](const Built& b) { return bpvf_of(b) <= target; });
+      return boundary([&](const Built& b) { return bpvf_of(b) <= target; }, false);
     }
     if (!o_.target_kg) return build(diagonal_ * std::exp2(-o_.quality));
     // The estimate of the error, corrected by the error of the file read back.
@@ -192,7 +196,7 @@ class Coder {
     std::optional<Built> best;
     double best_miss = INFINITY;
     for (int round = 0; round < kMaxKgRounds; ++round) {
-      MESHSEQ_ASSIGN_OR_RETURN(Built b, largest_fitting([&](const Built& x) { return kg_estimate(x) <= aim; }));
+      MESHSEQ_ASSIGN_OR_RETURN(Built b, boundary([&](const Built& x) { return kg_estimate(x) <= aim; }, true));
       MESHSEQ_ASSIGN_OR_RETURN(ErrorMetrics e, measure(b.bytes));
       const double kg = e.kg_error_percent;
       const double miss = std::fabs(kg - target) / target;

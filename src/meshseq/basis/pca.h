@@ -17,9 +17,12 @@
 // Computed in double through the eigendecomposition of the smaller of the
 // Gram matrix A^T A (cols x cols) and the covariance A A^T (rows x rows):
 // O(rows cols min(rows, cols)) operations, rows x cols doubles of memory.
-// Singular values come out of the square roots of eigenvalues, so those
-// below about 1e-8 s_0 are not accurate; components below
-// `relative_floor` x s_0 are dropped as numerically zero.
+// Singular values come out of the square roots of eigenvalues (accurate to
+// about 1e-8 s_0), and the other side's vectors out of a division by them:
+// components far below s_0 (1e-4 of it and less) lose orthogonality, and
+// those below `relative_floor` x s_0 are dropped as numerically zero. The
+// glTF basis uses components down to about the error asked (1e-3 s_0 for a
+// KG error of 0.1 %).
 #pragma once
 
 #include <cstddef>
@@ -47,6 +50,6 @@ struct TruncatedBasis {
 // The leading min(max_components, rows, cols) components of `data`
 // (rows x cols, column-major as above).
 TruncatedBasis truncated_basis(std::span<const float> data, size_t rows, size_t cols, size_t max_components,
-                               bool center = true, double relative_floor = 1e-9);
+                               bool center = true, double relative_floor = 1e-7);
 
 }  // namespace meshseq::basis
