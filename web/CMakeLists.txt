@@ -55,9 +55,10 @@ add_test(NAME web_wasm_decoder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh n
 add_test(NAME web_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh browser)
 # three.js playing meshseq's glTF basis files (no WASM, no web_data fixture).
 add_test(NAME web_gltf_playback COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh gltf)
+add_test(NAME web_gltf_validator COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh validate)
 set_tests_properties(web_prepare PROPERTIES FIXTURES_SETUP web_data)
 set_tests_properties(web_wasm_decoder web_browser PROPERTIES FIXTURES_REQUIRED web_data)
-set_tests_properties(web_prepare web_wasm_decoder web_browser web_gltf_playback PROPERTIES
+set_tests_properties(web_prepare web_wasm_decoder web_browser web_gltf_playback web_gltf_validator PROPERTIES
   ENVIRONMENT "${_web_env}" SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The browser tests and the throughput figures want a quiet machine.
 set_tests_properties(web_browser web_gltf_playback PROPERTIES RUN_SERIAL TRUE)

@@ -8,9 +8,10 @@
 #   run.sh browser   the viewer in headless Chromium (playwright-core)
 #   run.sh gltf      meshseq's glTF basis files played by three.js in headless
 #                    Chromium against meshseq's evaluation (no WASM needed)
+#   run.sh validate  the Khronos glTF validator on those files (no WASM needed)
 set -euo pipefail
 web=$(cd "$(dirname "$0")/.." && pwd)
-step=${1:?usage: run.sh prepare|node|browser|gltf}
+step=${1:?usage: run.sh prepare|node|browser|gltf|validate}
 skip() {
   echo "SKIPPED: $*"
   exit 77
@@ -27,7 +28,7 @@ need_browser() {
   chromium=${MESHSEQ_CHROMIUM:-/usr/bin/chromium}
   [ -x "$chromium" ] || skip "chromium not found at $chromium (apt-get install chromium; scripts/deps.sh installs it)"
 }
-[ "$step" = gltf ] || need_wasm
+[ "$step" = gltf ] || [ "$step" = validate ] || need_wasm
 case $step in
   prepare) exec "$web/test/prepare.sh" ;;
   # Emscripten 3.1.6's glue under Node 20 wants --no-experimental-fetch; our
@@ -40,6 +41,11 @@ case $step in
   gltf)
     need_browser
     exec node --test "$web/test/gltf_playback.test.mjs"
+    ;;
+  validate)
+    [ -d "$web/node_modules/gltf-validator" ] ||
+      skip "gltf-validator is not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
+    exec node --test "$web/test/gltf_validator.test.mjs"
     ;;
   *) echo "run.sh: unknown step $step" >&2; exit 2 ;;
 esac
