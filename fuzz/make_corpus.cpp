@@ -10,6 +10,7 @@
 #include <fstream>
 #include <memory>
 
+#include "meshseq/basis/gltf_basis.h"
 #include "meshseq/codec/coefficient_coder.h"
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
@@ -376,6 +377,39 @@ std::string sparse_cubic_gltf() {
       buffer.size(), base64(buffer));
 }
 
+// glTF basis files (meshseq encode -o X.glb): each --gltf-compression mode,
+// .glb and .gltf, several frame ranges with normals, so that the reader's
+// KHR_mesh_quantization, EXT_meshopt_compression (its three codecs and the
+// EXPONENTIAL filter), node visibility and frame grid are reached.
+void basis_seeds() {
+  const Sequence s = wave(5, 4, 12);
+  struct Seed {
+    const char* name;
+    io::GltfCompression compression;
+    bool binary, normals;
+    uint32_t range_frames;
+  };
+  const Seed seeds[] = {
+      {"basis-meshopt-glb", io::GltfCompression::kMeshopt, true, false, 512},
+      {"basis-meshopt-gltf", io::GltfCompression::kMeshopt, false, false, 512},
+      {"basis-quantize-glb", io::GltfCompression::kQuantize, true, false, 512},
+      {"basis-none-gltf", io::GltfCompression::kNone, false, false, 512},
+      {"basis-meshopt-ranges-normals-glb", io::GltfCompression::kMeshopt, true, true, 16},
+  };
+  Sequence longer = wave(5, 4, 40);
+  for (const Seed& seed : seeds) {
+    basis::GltfBasisOptions o;
+    o.compression = seed.compression;
+    o.normals = seed.normals;
+    o.max_range_frames = seed.range_frames;
+    o.target_kg = 1.0;
+    auto src = make_memory_source(seed.range_frames < 512 ? longer : s);
+    std::vector<uint8_t> bytes;
+    must(basis::encode_gltf_basis(*src, seed.binary, o, &bytes).take_status(), seed.name);
+    put("gltf_reader", seed.name, bytes);
+  }
+}
+
 void reader_seeds() {
   const fs::path scratch = fs::temp_directory_path() / fmt::format("meshseq-corpus-{}", ::getpid());
   fs::create_directories(scratch);
@@ -403,6 +437,7 @@ void reader_seeds() {
       "v 1e-40 -0.0 +2.5e3\nvt 0 0\nvn 0 0 1\ng group\ns off\nusemtl m\n"
       "f 1/1/1 2/1/1 3/1/1\nf 1//1 3//1 4//1\nf -5 -4 -1\nf 1/1 2/1 3/1 4/1 5/1\nl 1 2\np 3\n\r\n");
   put("gltf_reader", "sparse-cubic", sparse_cubic_gltf());
+  basis_seeds();
 }
 
 void roundtrip_seeds() {

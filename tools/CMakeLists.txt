@@ -22,5 +22,6 @@ set_target_properties(meshseq PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0
 install(TARGETS meshseq)
 meshseq_add_test(cli_test SOURCES cli_test.cpp LIBS meshseq_lib nlohmann_json::nlohmann_json)
 meshseq_add_test(view_test SOURCES view_test.cpp static_server.cpp LIBS meshseq_lib)
+meshseq_add_test(encode_gltf_test SOURCES encode_gltf_test.cpp LIBS meshseq_lib nlohmann_json::nlohmann_json)
 # The web viewer and the WASM decoder (their build and tests; web/CMakeLists.txt).
 add_subdirectory(${CMAKE_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web)

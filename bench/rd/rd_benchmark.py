@@ -46,6 +46,7 @@ MESHSEQ_CONFIGS = [
     ("meshseq-default", "meshseq default (best settings)", ["--profile", "default"]),
 ]
 OTHER_CODERS = [
+    ("meshseq-gltf-basis", "meshseq glTF basis"),
     ("tg", "TG static per frame"),
     ("pca", "PCA (Alexa-Mueller)"),
     ("draco", "Draco 1.5 per frame, level 7"),
@@ -56,6 +57,7 @@ OTHER_CODERS = [
 ALL_CODERS = [c[0] for c in MESHSEQ_CONFIGS] + [c[0] for c in OTHER_CODERS]
 LABELS = {c[0]: c[1] for c in MESHSEQ_CONFIGS + [(a, b, None) for a, b in OTHER_CODERS]}
 LOSSLESS = {"xz", "zstd"}
+GLTF_BASIS = "meshseq-gltf-basis"
 
 
 def sweeps(quick, frames):
@@ -63,6 +65,7 @@ def sweeps(quick, frames):
     if quick:
         return {
             "meshseq": [0.2, 1.0],
+            "gltf-basis": [0.2, 1.0],
             "tg": [8, 12],
             "draco": [8, 12],
             "pca": [(2, 8), (4, 12)],
@@ -71,6 +74,7 @@ def sweeps(quick, frames):
     ks = [k for k in (4, 8, 16, 24, 32, 48, 64, 96, 128, 192, 256) if k < frames]
     return {
         "meshseq": [0.05, 0.1, 0.2, 0.35, 0.5, 1.0],
+        "gltf-basis": [0.05, 0.1, 0.2, 0.35, 0.5, 1.0],
         "tg": list(range(8, 17)),
         "draco": list(range(8, 17)),
         "pca": [(k, b) for k in ks for b in (8, 10, 12, 14)],
@@ -206,6 +210,20 @@ class Bench:
             conn = (bits.get("connectivity", 0) + bits.get("permutation", 0)) / 8.0
             self.add_row(seq, coder, "kg={}".format(kg), base + ".msq", enc, dec, kg_got, psnr, conn_bytes=conn)
 
+    def run_gltf_basis(self, seq, targets, work):
+        """`meshseq encode -o X.glb --kg E` (--gltf-compression meshopt, the default); decoded as a viewer plays it
+        by meshseq's glTF reader (`convert` to PC2): every frame at its time, LINEAR weights interpolated."""
+        for kg in targets:
+            base = os.path.join(work, "gltf_basis_kg{}".format(kg))
+            enc = run([self.meshseq, "encode", "-i", seq.path] + seq.mesh_args() +
+                      ["-o", base + ".glb", "--kg", str(kg), "-r", base + ".json", "-y"])
+            dec = run([self.meshseq, "convert", "-i", base + ".glb", "-o", base + ".pc2", "-y"])
+            kg_got, psnr = self.evaluate(seq, base + ".pc2")
+            r = read_json(base + ".json")
+            targets_n = sum(g["targets"] for g in r["ranges"])
+            self.add_row(seq, GLTF_BASIS, "kg={}".format(kg), base + ".glb", enc, dec, kg_got, psnr,
+                         note="{} morph targets in {} range(s), meshopt".format(targets_n, len(r["ranges"])))
+
     def run_baseline(self, seq, coder, points, work):
         for point in points:
             if coder == "tg":
@@ -293,7 +311,9 @@ class Bench:
         for coder in coders:
             self.log("{}: {} ({} vertices, {} frames)".format(seq.name, coder, seq.vertices, seq.frames))
             try:
-                if coder.startswith("meshseq"):
+                if coder == GLTF_BASIS:
+                    self.run_gltf_basis(seq, sw["gltf-basis"], work)
+                elif coder.startswith("meshseq"):
                     options = next(c[2] for c in MESHSEQ_CONFIGS if c[0] == coder)
                     self.run_meshseq(seq, coder, options, sw["meshseq"], work)
                 elif coder in ("tg", "pca", "draco"):
@@ -395,7 +415,7 @@ def plot(summary, out_dir, work):
         colours = {"meshseq-paper-gof32-n4": "#9400d3", "meshseq-paper-gof32-n1": "#009e73",
                    "meshseq-paper-gof32-nocomp": "#56b4e9", "meshseq-paper-whole-n4": "#e69f00",
                    "meshseq-default": "#d4c800", "tg": "#0072b2", "pca": "#e51e10", "draco": "#000000",
-                   "gltfpack": "#a0522d"}
+                   "gltfpack": "#a0522d", GLTF_BASIS: "#ff1493"}
         styles = {coder: "lc rgb '{}' pt {} lw {}".format(colour, i + 1, 3 if coder == "meshseq-default" else 1.5)
                   for i, (coder, colour) in enumerate(colours.items())}
         # Right panel: the region of the best coders (up to 1.5 x the largest
@@ -544,6 +564,38 @@ def beyond_paper(summary):
     return L
 
 
+def gltf_basis_comparison(summary):
+    """Issue 19: the glTF basis against gltfpack -cc on one morph target per frame and against the .msq default
+    profile, bpvf at KG 0.1 / 0.2 / 0.5 % per sequence, and the mean ratios."""
+    basis, pack, msq = GLTF_BASIS, "gltfpack", "meshseq-default"
+    L = ["| sequence | glTF basis bpvf @ 0.1 / 0.2 / 0.5 % | gltfpack -cc | gltfpack / basis | .msq default "
+         "| basis / .msq |", "| --- | --- | --- | --- | --- | --- |"]
+    pack_ratios, msq_ratios = [], []
+    for name, s in summary.items():
+        c = s["coders"]
+        if basis not in c:
+            continue
+        b = [c[basis]["at"][t] for t in KG_TARGETS]
+        p = [c[pack]["at"][t] for t in KG_TARGETS] if pack in c else [None] * len(KG_TARGETS)
+        m = [c[msq]["at"][t] for t in KG_TARGETS] if msq in c else [None] * len(KG_TARGETS)
+        pr = [x / y for x, y in zip(p, b) if x is not None and y]
+        mr = [y / x for x, y in zip(m, b) if x and y is not None]
+        pack_ratios += pr
+        msq_ratios += mr
+        L.append("| {} | {} | {} | {} | {} | {} |".format(
+            name, " / ".join(fmt(x) for x in b), " / ".join(fmt(x) for x in p),
+            " / ".join("{:.2f}x".format(x) for x in pr) or "n/a", " / ".join(fmt(x) for x in m),
+            " / ".join("{:.2f}x".format(x) for x in mr) or "n/a"))
+    L.append("")
+    if pack_ratios:
+        L.append("On average over the sequences and the three errors gltfpack needs {:.2f}x the bits of the glTF "
+                 "basis (target 3x; smallest {:.2f}x); the glTF basis needs {}x those of the .msq default profile "
+                 "(what a standard container costs).".format(
+                     statistics.mean(pack_ratios), min(pack_ratios),
+                     fmt(statistics.mean(msq_ratios)) if msq_ratios else "n/a"))
+    return L
+
+
 def markdown(summary, pngs, md_path, csv_path, meta):
     md_dir = os.path.dirname(os.path.abspath(md_path))
     rel = lambda p: os.path.relpath(os.path.abspath(p), md_dir)
@@ -580,6 +632,9 @@ def markdown(summary, pngs, md_path, csv_path, meta):
         L.append("")
     L += ["### The paper's claims on chicken (figures 4-6)", ""] + claims(summary) + [""]
     L += ["### The default profile against the paper's coder and Draco (issue 8)", ""] + beyond_paper(summary) + [""]
+    if any(GLTF_BASIS in s["coders"] for s in summary.values()):
+        L += ["### The glTF basis against gltfpack and the .msq default profile (issue 19)", ""]
+        L += gltf_basis_comparison(summary) + [""]
     conn = sorted({c["note"] for s in summary.values() for k, c in s["coders"].items() if k in ("tg", "pca")})
     if conn:
         L += ["Connectivity coder of the TG and PCA baselines: " + ", ".join(c.split(": ")[-1] for c in conn) +

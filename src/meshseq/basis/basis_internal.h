@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "meshseq/basis/gltf_basis.h"
@@ -50,10 +51,14 @@ struct RangeBuild {
   io::MorphRange range;
   double distortion = 0.0;  // estimated squared error of the frames of the span
   bool wants_more = false;  // K is at the cap and one more target would pay for itself
+  size_t k = 0;             // the components kept
   RangeReport report;
 };
 
-RangeBuild build_range(const RangeModel& model, double delta, const GltfBasisOptions& options);
+// The range at step `delta`; K by D + lambda R, or `fixed_k` (as far as the
+// range has components).
+RangeBuild build_range(const RangeModel& model, double delta, const GltfBasisOptions& options,
+                       std::optional<size_t> fixed_k = std::nullopt);
 
 // Area-weighted vertex normals of one frame (unit length; 0 for isolated
 // vertices).

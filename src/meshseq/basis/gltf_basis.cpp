@@ -145,8 +145,9 @@ class Coder {
     asset.connectivity = &s_.connectivity;
     asset.compression = o_.compression;
     asset.normals = o_.normals;
-    for (const RangeModel& m : models_) {
-      RangeBuild r = internal::build_range(m, delta, o_);
+    for (size_t i = 0; i < models_.size(); ++i) {
+      const RangeModel& m = models_[i];
+      RangeBuild r = internal::build_range(m, delta, o_, fixed_k_.empty() ? std::nullopt : std::optional(fixed_k_[i]));
       b.distortion += r.distortion;
       b.ranges.push_back(std::move(r));
     }
@@ -184,24 +185,55 @@ class Coder {
     return build(diagonal_ * std::exp2(fits_below ? kMinLogStep : kMaxLogStep));
   }
 
+  // The rate control. K follows Delta (D + lambda R), so the files of one
+  // search lie on the convex hull of the rate-distortion points, which jumps
+  // where K does: a target that falls into such a jump (few components,
+  // each removing much error) is reached by a second search with every
+  // range's K frozen at the first result's, where the steps alone move.
   StatusOr<Built> rate_control() {
-    if (o_.target_bpvf) {
-      const double target = *o_.target_bpvf;
-      return boundary([&](const Built& b) { return bpvf_of(b) <= target; }, false);
+    if (!o_.target_bpvf && !o_.target_kg) return build(diagonal_ * std::exp2(-o_.quality));
+    MESHSEQ_ASSIGN_OR_RETURN(Built b, o_.target_bpvf ? rate_search() : kg_search());
+    if (!o_.target_bpvf && miss_ <= kKgTolerance) return b;
+    if (o_.target_bpvf && bpvf_of(b) >= *o_.target_bpvf * (1 - kBpvfTolerance)) return b;
+    // A rate within the jump: the frozen K of the first result with finer
+    // steps, or one component more per range with coarser ones; an error
+    // within the jump: that K with coarser steps.
+    const double first_miss = miss_;
+    std::optional<Built> best;
+    for (size_t more : o_.target_bpvf ? std::vector<size_t>{1, 0} : std::vector<size_t>{0}) {
+      fixed_k_.clear();
+      for (const RangeBuild& r : b.ranges) fixed_k_.push_back(r.k + more);
+      StatusOr<Built> refined = o_.target_bpvf ? rate_search() : kg_search();
+      fixed_k_.clear();
+      if (!refined.ok()) return refined.status();
+      const bool better = o_.target_bpvf ? bpvf_of(*refined) <= *o_.target_bpvf &&
+                                               refined->distortion < (best ? best->distortion : b.distortion)
+                                         : miss_ < first_miss;
+      if (better) best = std::move(*refined);
     }
-    if (!o_.target_kg) return build(diagonal_ * std::exp2(-o_.quality));
-    // The estimate of the error, corrected by the error of the file read back.
+    if (!best) miss_ = first_miss;
+    return best ? std::move(*best) : std::move(b);
+  }
+
+  StatusOr<Built> rate_search() {
+    const double target = *o_.target_bpvf;
+    return boundary([&](const Built& b) { return bpvf_of(b) <= target; }, false);
+  }
+
+  // The estimate of the error, corrected by the error of the file read back;
+  // sets miss_, the relative miss of the file returned.
+  StatusOr<Built> kg_search() {
     const double target = *o_.target_kg;
     double aim = target;
     std::optional<Built> best;
-    double best_miss = INFINITY;
+    miss_ = INFINITY;
     for (int round = 0; round < kMaxKgRounds; ++round) {
       MESHSEQ_ASSIGN_OR_RETURN(Built b, boundary([&](const Built& x) { return kg_estimate(x) <= aim; }, true));
       MESHSEQ_ASSIGN_OR_RETURN(ErrorMetrics e, measure(b.bytes));
       const double kg = e.kg_error_percent;
       const double miss = std::fabs(kg - target) / target;
-      if (miss < best_miss && (kg <= target * (1 + kKgTolerance) || !best)) {
-        best_miss = miss;
+      if (miss < miss_ && (kg <= target * (1 + kKgTolerance) || !best)) {
+        miss_ = miss;
         best = std::move(b);
       }
       if (miss <= kKgTolerance || !(kg > 0.0)) break;
@@ -224,6 +256,8 @@ class Coder {
   double spread_ = 0.0;
   double diagonal_ = 1.0;
   std::vector<RangeModel> models_;
+  std::vector<size_t> fixed_k_;  // per range, during the second search
+  double miss_ = 0.0;            // of the last kg_search()
   uint32_t attempts_ = 0;
 };
 

@@ -364,7 +364,7 @@ RangeModel model_range(const Sequence& s, uint32_t first, uint32_t shown, uint32
   return m;
 }
 
-RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions& o) {
+RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions& o, std::optional<size_t> fixed_k) {
   const size_t kc = m.pca.components(), n = m.pca.rows;
   const double lambda = kLambdaPerStep2 * delta * delta;
   const bool meshopt = o.compression == GltfCompression::kMeshopt;
@@ -375,7 +375,8 @@ RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions
   // above half the cheapest rate seen (the energies fall, the rates do not).
   double cheapest = INFINITY;
   for (size_t j = 0; j < kc; ++j) {
-    if (j > 0 && m.pca.singular[j] * m.pca.singular[j] < 0.5 * lambda * cheapest) break;
+    const bool needed = fixed_k && j < *fixed_k;
+    if (!needed && j > 0 && m.pca.singular[j] * m.pca.singular[j] < 0.5 * lambda * cheapest) break;
     cand.push_back(best_component(m, j, delta, lambda, base.scale, o.compression));
     cheapest = std::min(cheapest, cand.back().bits);
   }
@@ -398,7 +399,9 @@ RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions
     const size_t down = k - k % parts, up = down + parts;
     if (k % parts) k = up <= kmax && cost[up] < cost[down] ? up : down;
   }
+  if (fixed_k) k = std::min(*fixed_k, kmax);
   RangeBuild out;
+  out.k = k;
   out.wants_more = k == o.max_targets && evaluated > k && cost[k + 1] < cost[k];
 
   double weight_bits = 32.0;  // the key's time
