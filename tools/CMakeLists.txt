@@ -25,3 +25,11 @@ meshseq_add_test(view_test SOURCES view_test.cpp static_server.cpp LIBS meshseq_
 meshseq_add_test(encode_gltf_test SOURCES encode_gltf_test.cpp LIBS meshseq_lib nlohmann_json::nlohmann_json)
 # The web viewer and the WASM decoder (their build and tests; web/CMakeLists.txt).
 add_subdirectory(${CMAKE_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web)
+# Blender's glTF importer on the --gltf-compression none file (skips where
+# blender is not installed; tools/blender/blender_test.sh).
+if(MESHSEQ_BUILD_TESTS)
+  add_test(NAME blender_gltf_import
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blender/blender_test.sh ${CMAKE_BINARY_DIR}/tools/meshseq
+                   ${CMAKE_BINARY_DIR}/blender-test)
+  set_tests_properties(blender_gltf_import PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

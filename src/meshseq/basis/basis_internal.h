@@ -37,9 +37,9 @@ struct RangeModel {
   std::array<double, 3> translation{};
   std::vector<float> base;  // the mean shape in float (none)
   double base_error = 0.0;  // squared error of `base` over the shown frames (none)
-  // With --normals: the mean shape's vertex normals, and per frame of the
-  // span the input's.
-  std::vector<float> mean_normals;
+  // The faces (the sequence's), and with --normals the input's vertex
+  // normals per frame of the span.
+  const Connectivity* connectivity = nullptr;
   std::vector<float> normals;
 };
 

@@ -37,6 +37,7 @@ struct Candidate {
   double error = 0.0;          // squared error of w_j d_j against c_j u_j over the span
   double bits = 0.0;           // the target, its weights and its JSON
   double weight_bits = 0.0;    // one weight
+  double offset = 0.0;         // the coefficient at weight 0 (none: its smallest; else 0)
 };
 
 std::vector<uint8_t> padded(const std::vector<int16_t>& q, int bits) {
@@ -59,14 +60,26 @@ Candidate quantize_component(const RangeModel& m, size_t j, double delta, double
   c.weights.resize(span);
   std::vector<double> d(n);  // the target in world units per unit weight
   if (compression == GltfCompression::kNone) {
-    const double amplitude = m.max_c[j] > 0.0 ? m.max_c[j] : 1.0;
+    // Weights in [0, 1], the shape keys' default range (Blender 3.4's
+    // importer widens a key's range from its first weight only): w = (c -
+    // min c) / (max c - min c), the target u (max c - min c), and min c u
+    // moved into the base (build_range()).
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t t = 0; t < span; ++t) {
+      lo = std::min(lo, m.pca.coefficient(j, t));
+      hi = std::max(hi, m.pca.coefficient(j, t));
+    }
+    const double amplitude = hi > lo ? hi - lo : 1.0;
+    c.offset = lo;
     c.target.bits = 32;
     c.target.values.resize(n);
     for (size_t i = 0; i < n; ++i) {
       c.target.values[i] = static_cast<float>(u[i] * amplitude);
       d[i] = c.target.values[i];
     }
-    for (size_t t = 0; t < span; ++t) c.weights[t] = static_cast<float>(m.pca.coefficient(j, t) / amplitude);
+    for (size_t t = 0; t < span; ++t) {
+      c.weights[t] = static_cast<float>(std::clamp((m.pca.coefficient(j, t) - lo) / amplitude, 0.0, 1.0));
+    }
   } else {
     // int8 when the step allows, within the type's range.
     const int range = mu <= 127.0 * du ? 127 : 32767;
@@ -96,7 +109,7 @@ Candidate quantize_component(const RangeModel& m, size_t j, double delta, double
   }
   c.gain = dd;
   for (size_t t = 0; t < span; ++t) {
-    const double w = c.weights[t], coef = m.pca.coefficient(j, t);
+    const double w = c.weights[t], coef = m.pca.coefficient(j, t) - c.offset;
     c.error += w * w * dd - 2.0 * w * coef * dot + coef * coef;
   }
   c.error = std::max(c.error, 0.0);
@@ -249,7 +262,16 @@ std::vector<uint32_t> choose_keys(const std::vector<Candidate>& c, size_t k, uin
 // sum_j w_j(t) n_j with the weights as played (interpolated between keys).
 void fit_normals(const RangeModel& m, const std::vector<uint32_t>& keys, io::MorphRange* r, bool meshopt) {
   const size_t n = m.pca.rows, span = m.span, k = r->targets.size();
-  r->base_normals = m.mean_normals;
+  // The normals of the base as stored (the shape at weights 0).
+  std::vector<float> shape(r->base);
+  if (shape.empty()) {
+    shape.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      shape[i] = static_cast<float>(r->scale * dequantize(r->base_quantized[i], 32767) + r->translation[i % 3]);
+    }
+  }
+  r->base_normals.resize(n);
+  vertex_normals(shape, *m.connectivity, r->base_normals);
   if (k == 0) return;
   Eigen::MatrixXd x(span, k);
   size_t at = 0;
@@ -265,7 +287,7 @@ void fit_normals(const RangeModel& m, const std::vector<uint32_t>& keys, io::Mor
   Eigen::MatrixXd residual = Eigen::Map<const Eigen::MatrixXf>(m.normals.data(), Eigen::Index(n), Eigen::Index(span))
                                  .transpose()
                                  .cast<double>();
-  for (Eigen::Index i = 0; i < Eigen::Index(n); ++i) residual.col(i).array() -= m.mean_normals[size_t(i)];
+  for (Eigen::Index i = 0; i < Eigen::Index(n); ++i) residual.col(i).array() -= r->base_normals[size_t(i)];
   Eigen::MatrixXd xtx = x.transpose() * x;
   xtx.diagonal().array() += 1e-9 * std::max(1.0, xtx.diagonal().maxCoeff());
   const Eigen::MatrixXd beta = xtx.ldlt().solve(x.transpose() * residual);
@@ -353,9 +375,8 @@ RangeModel model_range(const Sequence& s, uint32_t first, uint32_t shown, uint32
     // Rounded up as a float so that the extreme vertices stay within +-1.
     m.scale = half > 0.0 ? std::nextafter(static_cast<float>(half), INFINITY) : 1.0;
   }
+  m.connectivity = &s.connectivity;
   if (o.normals) {
-    m.mean_normals.resize(n);
-    vertex_normals(m.base, s.connectivity, m.mean_normals);
     m.normals.resize(n * span);
     for (uint32_t t = 0; t < span; ++t) {
       vertex_normals(s.frame(first + t), s.connectivity, {m.normals.data() + size_t{t} * n, n});
@@ -415,7 +436,12 @@ RangeBuild build_range(const RangeModel& m, double delta, const GltfBasisOptions
   r.scale = base.scale;
   r.translation = m.translation;
   if (o.compression == GltfCompression::kNone) {
-    r.base = m.base;
+    // The coefficients' offsets, in the base.
+    std::vector<double> shifted(m.pca.mean);
+    for (size_t j = 0; j < k; ++j) {
+      for (size_t i = 0; i < n; ++i) shifted[i] += cand[j].offset * m.pca.u_row(j)[i];
+    }
+    r.base.assign(shifted.begin(), shifted.end());
   } else {
     r.base_quantized = base.quantized;
   }
