@@ -387,10 +387,12 @@ class GltfSource final : public FormatSource {
   }
 
   Status load_frames(const tinygltf::Animation& animation, size_t index, uint64_t keys) {
-    const tinygltf::Value& grid = animation.extras.Get("meshseq");
-    if (grid.IsObject()) {
-      const tinygltf::Value& frames = grid.Get("frames");
-      const tinygltf::Value& rate = grid.Get("frameRate");
+    // tinygltf's Value::Get asserts that it is called on an object.
+    if (animation.extras.Has("meshseq") && animation.extras.Get("meshseq").IsObject()) {
+      const tinygltf::Value& grid = animation.extras.Get("meshseq");
+      const tinygltf::Value null_value;
+      const tinygltf::Value& frames = grid.Has("frames") ? grid.Get("frames") : null_value;
+      const tinygltf::Value& rate = grid.Has("frameRate") ? grid.Get("frameRate") : null_value;
       const double f = frames.IsNumber() ? frames.GetNumberAsDouble() : -1.0;
       const double fps = rate.IsNumber() ? rate.GetNumberAsDouble() : -1.0;
       if (!(f >= 1.0) || f != std::floor(f) || !(fps > 0.0) || !std::isfinite(fps)) {
