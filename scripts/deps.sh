@@ -9,8 +9,13 @@
 # and its runtime libraries (libFuzzer, ASan, UBSan).
 # Web viewer: emscripten (the WASM decoder; Debian's 3.1.6, uses the
 # machine's Node.js), chromium (the browser test); then `npm ci` in web/
-# (three.js, playwright-core, pinned by web/package-lock.json) when npm is
-# there and web/node_modules is missing or older than the lock file.
+# (three.js, playwright-core, gltf-validator, pinned by web/package-lock.json)
+# when npm is there and web/node_modules is missing or older than the lock
+# file.
+# glTF basis (src/meshseq/basis, the glTF reader): libmeshoptimizer-dev
+# (EXT_meshopt_compression), Eigen. Not installed here: blender (about 150
+# packages, 90 MB, and python3-numpy), which the optional Blender import test
+# uses where present (tools/blender/blender_test.sh).
 set -euo pipefail
 web_npm() {
   local web

@@ -10,7 +10,13 @@ work=${2:?work folder}
 here=$(cd "$(dirname "$0")" && pwd)
 blender=${MESHSEQ_BLENDER:-blender}
 if ! command -v "$blender" >/dev/null; then
-  echo "SKIPPED: blender not found (apt-get install blender to run the Blender import test)"
+  echo "SKIPPED: blender not found (apt-get install blender python3-numpy to run the Blender import test)"
+  exit 77
+fi
+# Blender's glTF importer needs numpy in Debian's Python, which the blender
+# package only recommends.
+if ! /usr/bin/python3 -c "import numpy" 2>/dev/null; then
+  echo "SKIPPED: python3-numpy not installed (Blender's glTF importer needs it: apt-get install python3-numpy)"
   exit 77
 fi
 rm -rf "$work"
@@ -20,8 +26,9 @@ mkdir -p "$work"
 "$bin" convert -i "$work/sample-none.glb" -o "$work/sample-none.pc2" -y >/dev/null
 fps=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['frame_rate'])" <("$bin" info -i "$work/sample-none.glb" --json))
 targets=$(python3 -c "import json,sys; print(sum(r['targets'] for r in json.load(open(sys.argv[1]))['ranges']))" "$work/r.json")
+status=0
 "$blender" -b --factory-startup --python-exit-code 1 --python "$here/import_check.py" -- \
-  "$work/sample-none.glb" "$work/sample-none.pc2" "$fps" "$targets" 2>&1 | grep -E "^blender_test|Error|error" || true
-# The result, from Blender's exit status (grep above only filters its chatter).
-"$blender" -b --factory-startup --python-exit-code 1 --python "$here/import_check.py" -- \
-  "$work/sample-none.glb" "$work/sample-none.pc2" "$fps" "$targets" >/dev/null 2>&1
+  "$work/sample-none.glb" "$work/sample-none.pc2" "$fps" "$targets" >"$work/blender.log" 2>&1 || status=$?
+# Blender's own chatter left out.
+grep -E "^blender_test|Error|error" "$work/blender.log" || true
+exit $status

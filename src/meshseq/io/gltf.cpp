@@ -28,12 +28,9 @@
 
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
-#include "meshseq/core/byte_io.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/gltf_exact.h"
 #include "meshseq/io/gltf_internal.h"
@@ -44,8 +41,6 @@
 namespace meshseq::io::internal {
 
 namespace {
-
-namespace fs = std::filesystem;
 
 // tinygltf takes lengths as unsigned int, and GLB stores a uint32 length.
 constexpr uint64_t kMaxFileBytes = 0xFFFFFFFFull;

@@ -161,10 +161,4 @@ std::vector<uint32_t> encode_exp_columns(std::span<const float> values, size_t c
   return out;
 }
 
-float decode_exp_value(uint32_t word) {
-  const int32_t e = static_cast<int32_t>(word) >> 24;
-  const int32_t m = static_cast<int32_t>(word << 8) >> 8;
-  return static_cast<float>(std::ldexp(static_cast<double>(m), e));
-}
-
 }  // namespace meshseq::io::internal

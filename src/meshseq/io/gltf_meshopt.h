@@ -45,7 +45,5 @@ std::vector<uint8_t> meshopt_encode_index_sequence(std::span<const uint32_t> ind
 // then compresses. (libmeshoptimizer 0.18's encoder shares the exponent
 // within a row, not a column.)
 std::vector<uint32_t> encode_exp_columns(std::span<const float> values, size_t columns);
-// The value a viewer decodes from one such word (the filter's arithmetic).
-float decode_exp_value(uint32_t word);
 
 }  // namespace meshseq::io::internal

@@ -27,7 +27,7 @@ using internal::MeshoptMode;
 using nlohmann::json;
 using testing::TempDir;
 
-TEST(GltfMeshopt, ExponentialWordsAreExactOnAPowerOfTwoGridAndDecodeAsTheLibraryDoes) {
+TEST(GltfMeshopt, ExponentialWordsAreExactOnAPowerOfTwoGrid) {
   // Column 0 on a grid of 2^-10, column 1 on 2^3 with a large value,
   // column 2 arbitrary floats (rounded to 23-bit mantissas of its largest).
   std::vector<float> values;
@@ -40,13 +40,15 @@ TEST(GltfMeshopt, ExponentialWordsAreExactOnAPowerOfTwoGridAndDecodeAsTheLibrary
   std::vector<uint32_t> library = words;
   meshopt_decodeFilterExp(library.data(), 40, 12);
   for (size_t i = 0; i < values.size(); ++i) {
-    float mine = internal::decode_exp_value(words[i]), theirs;
-    std::memcpy(&theirs, &library[i], 4);
-    ASSERT_EQ(mine, theirs) << i;
+    float decoded;
+    std::memcpy(&decoded, &library[i], 4);
+    // The filter's definition: 2^e m, e the top byte, m the 24-bit rest.
+    const int32_t e = static_cast<int32_t>(words[i]) >> 24, m = static_cast<int32_t>(words[i] << 8) >> 8;
+    ASSERT_EQ(decoded, std::ldexp(float(m), e)) << i;
     if (i % 3 != 2) {
-      ASSERT_EQ(mine, values[i]) << i;  // on its grid: exact
+      ASSERT_EQ(decoded, values[i]) << i;  // on its grid: exact
     } else {
-      ASSERT_NEAR(mine, values[i], std::fabs(values[i]) * 1e-6 + 1e-3) << i;
+      ASSERT_NEAR(decoded, values[i], std::fabs(values[i]) * 1e-6 + 1e-3) << i;
     }
   }
   // One exponent per column: a constant top byte (which the codec stores in
