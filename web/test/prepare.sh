@@ -5,6 +5,8 @@
 # paper: NAME-paper.msq); each .msq decoded natively to
 # .pc2 (the bits the WASM decoder must equal) and evaluated (`eval --json`: the
 # KG error the viewer must show). Redone when the meshseq binary is newer.
+# Also sample-long.msq: the sample played 16 times over (1600 frames, GOFs of
+# 16: 100 GOFs) for the loader's memory test (loader.test.mjs).
 set -euo pipefail
 bin=${MESHSEQ_BINARY:?}
 dir=${MESHSEQ_WEB_TEST_DIR:?}
@@ -28,6 +30,13 @@ if ! fresh "$dir/sample.eval.json"; then
   "$bin" decode -i "$dir/sample-paper.msq" -o "$dir/sample-paper.native.pc2" -y >/dev/null
 fi
 echo "prepare: sample ready"
+
+if ! fresh "$dir/sample-long.msq"; then
+  node "$(dirname "$0")/tile_pc2.mjs" "$dir/sample.pc2" "$dir/sample-long.pc2" 16
+  "$bin" encode -i "$dir/sample-long.pc2" --mesh "$dir/sample-obj/frame_0001.obj" -o "$dir/sample-long.msq" --gof 16 -y >/dev/null
+  rm "$dir/sample-long.pc2"
+fi
+echo "prepare: sample-long ready"
 
 chicken=$data/chicken
 if [ -f "$chicken/chicken.pc2" ] && [ -f "$chicken/chicken.obj" ]; then
