@@ -53,9 +53,13 @@ set(_web_env
 add_test(NAME web_prepare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh prepare)
 add_test(NAME web_wasm_decoder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh node)
 add_test(NAME web_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh browser)
+# The three.js loader (web/three): its player in Node, its example page in Chromium.
+add_test(NAME web_player COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh player)
+add_test(NAME web_loader COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh loader)
+set(_web_tests web_wasm_decoder web_browser web_player web_loader)
 set_tests_properties(web_prepare PROPERTIES FIXTURES_SETUP web_data)
-set_tests_properties(web_wasm_decoder web_browser PROPERTIES FIXTURES_REQUIRED web_data)
-set_tests_properties(web_prepare web_wasm_decoder web_browser PROPERTIES
+set_tests_properties(${_web_tests} PROPERTIES FIXTURES_REQUIRED web_data)
+set_tests_properties(web_prepare ${_web_tests} PROPERTIES
   ENVIRONMENT "${_web_env}" SKIP_RETURN_CODE 77 TIMEOUT 300)
-# The browser test and the throughput figures want a quiet machine.
-set_tests_properties(web_browser PROPERTIES RUN_SERIAL TRUE)
+# The browser tests and the throughput figures want a quiet machine.
+set_tests_properties(web_browser web_loader PROPERTIES RUN_SERIAL TRUE)

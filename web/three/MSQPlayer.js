@@ -257,12 +257,13 @@ export class MSQPlayer extends EventDispatcher {
   }
 
   // A GOF that cannot be decoded: reported now, even when it was only decoded
-  // ahead; playback stops when it reaches it (_advance).
+  // ahead; playback stops when it reaches it (_advance). Logged when neither
+  // an 'error' listener nor a rejected seek (MSQLoader's first) tells anyone.
   _fail(g, error) {
     this._failed.set(g, error);
-    this._present();  // rejects the seeks waiting for this GOF
+    const rejected = this._present();
     if (this._listeners?.error?.length) this.dispatchEvent({ type: 'error', error, message: error.message, gof: g });
-    else console.error(error.message);
+    else if (rejected === 0) console.error(error.message);
   }
 
   // The positions of frame k if its GOF is decoded, else null.
@@ -326,20 +327,20 @@ export class MSQPlayer extends EventDispatcher {
   }
 
   // Shows the playhead's frame when its data is decoded; settles the seeks.
+  // Returns how many seeks it rejected.
   _present() {
-    if (this._disposed) return;
+    if (this._disposed) return 0;
     const { k, w } = this._sample(this._pos);
     if (k === this._shownFrame && w === this._shownWeight && this._shownNormals === this.computeNormals) {
       this._behind = false;
       this._settle(null);
-      return;
+      return 0;
     }
     const a = this._frameData(k), b = w > 0 ? this._frameData(k + 1) : a;
     if (!a || !b) {
       this._behind = true;
       const failed = this._failed.get(this._gofOf(k)) ?? this._failed.get(this._gofOf(w > 0 ? k + 1 : k));
-      if (failed) this._settle(failed);
-      return;
+      return failed ? this._settle(failed) : 0;
     }
     const geometry = this.mesh.geometry;
     const position = geometry.attributes.position;
@@ -366,6 +367,7 @@ export class MSQPlayer extends EventDispatcher {
     this._behind = false;
     this._settle(null);
     this.dispatchEvent({ type: 'frame', frame: k, time: this.time });
+    return 0;
   }
 
   _settle(error) {
@@ -375,5 +377,6 @@ export class MSQPlayer extends EventDispatcher {
       if (error) reject(error);
       else resolve();
     }
+    return waiters.length;
   }
 }
