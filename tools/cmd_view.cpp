@@ -1,8 +1,9 @@
 // meshseq view -i X.msq [--ref ORIGINAL] [--port N] [--viewer DIR]
 //
-// Serves the web viewer (web/: the page, its JavaScript, the WASM decoder in
-// web/dist and three.js from web/node_modules) and the given files on
-// 127.0.0.1, prints the URL that opens them, and runs until Ctrl-C.
+// Serves the web viewer (web/: the page, its JavaScript, the three.js loader
+// in web/three, the WASM decoder in web/dist and three.js from
+// web/node_modules) and the given files on 127.0.0.1, prints the URL that
+// opens them, and runs until Ctrl-C.
 //
 // The viewer folder is the first of: --viewer DIR, $MESHSEQ_VIEWER_DIR,
 // <folder of the executable>/../share/meshseq/viewer (an installed layout),
@@ -36,13 +37,9 @@ struct ViewArgs {
 
 // What a built viewer folder must hold (scripts/build_wasm.sh, npm ci in web/).
 constexpr const char* kRequiredViewerFiles[] = {
-    "index.html",
-    "viewer.js",
-    "msq.js",
-    "msq_worker.js",
-    "dist/msq_wasm.js",
-    "dist/msq_wasm.wasm",
-    "node_modules/three/build/three.module.js",
+    "index.html",         "viewer.js",          "msq.js",
+    "three/MSQLoader.js", "three/MSQPlayer.js", "three/MSQWorker.js",
+    "dist/msq_wasm.js",   "dist/msq_wasm.wasm", "node_modules/three/build/three.module.js",
 };
 
 std::vector<std::string> viewer_candidates(const std::string& explicit_dir) {
@@ -99,11 +96,12 @@ void add_folder(ServedFiles& files, const fs::path& root, const std::string& sub
   }
 }
 
-// The viewer's own files: its top-level page and scripts, the WASM decoder,
-// and three.js (the library and its example add-ons).
+// The viewer's own files: its top-level page and scripts, the three.js
+// loader, the WASM decoder, and three.js (the library and its example add-ons).
 ServedFiles viewer_files(const fs::path& root) {
   ServedFiles files;
   add_folder(files, root, "", {".html", ".js", ".css", ".svg", ".png"}, false);
+  add_folder(files, root, "three", {".js"}, false);
   add_folder(files, root, "dist", {".js", ".wasm"}, false);
   add_folder(files, root, "node_modules/three/build", {".js"}, false);
   add_folder(files, root, "node_modules/three/examples/jsm", {".js"}, true);

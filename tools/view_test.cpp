@@ -109,15 +109,16 @@ TEST(StaticServer, Helpers) {
   EXPECT_FALSE(cli::url_decode("/a%00").has_value());
   EXPECT_EQ(cli::url_encode("chicken 1&2.msq"), "chicken%201%262.msq");
   EXPECT_EQ(cli::content_type_for("x.WASM"), "application/wasm");
-  EXPECT_EQ(cli::content_type_for("msq_worker.js"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(cli::content_type_for("MSQWorker.js"), "text/javascript; charset=utf-8");
   EXPECT_EQ(cli::content_type_for("x.msq"), "application/octet-stream");
 }
 
 // A fake built viewer: the files `meshseq view` checks for.
 void make_fake_viewer(const std::filesystem::path& root) {
   for (const char* f :
-       {"index.html", "viewer.js", "msq.js", "msq_worker.js", "dist/msq_wasm.js", "dist/msq_wasm.wasm",
-        "node_modules/three/build/three.module.js", "node_modules/three/examples/jsm/controls/OrbitControls.js"}) {
+       {"index.html", "viewer.js", "msq.js", "three/MSQLoader.js", "three/MSQPlayer.js", "three/MSQWorker.js",
+        "three/pack_decoder.mjs", "dist/msq_wasm.js", "dist/msq_wasm.wasm", "node_modules/three/build/three.module.js",
+        "node_modules/three/examples/jsm/controls/OrbitControls.js"}) {
     std::filesystem::create_directories((root / f).parent_path());
     testing::write_bytes((root / f).string(), {'/', '/', ' ', static_cast<uint8_t>(f[0])});
   }
@@ -190,6 +191,8 @@ TEST(ViewCommand, ServesTheViewerAndTheFiles) {
   Response r = http(port, "GET", "/dist/msq_wasm.wasm");
   EXPECT_NE(r.head.find("application/wasm"), std::string::npos);
   EXPECT_EQ(http(port, "GET", "/node_modules/three/examples/jsm/controls/OrbitControls.js").status, 200);
+  EXPECT_EQ(http(port, "GET", "/three/MSQWorker.js").body, bytes_of(dir.file("viewer/three/MSQWorker.js")));
+  EXPECT_EQ(http(port, "GET", "/three/pack_decoder.mjs").status, 404);
   r = http(port, "GET", "/files/msq/my%20sample.msq");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body, bytes_of(s.msq));

@@ -11,7 +11,7 @@
 //
 // Decoding GOF by GOF lets a player start before the whole file is decoded.
 // Positions equal the native decoder's bit for bit (web/test/wasm_decoder.test.mjs).
-// Works in a browser page, a worker (msq_worker.js) and Node 20 (which reads
+// Works in a browser page, a worker (three/MSQWorker.js) and Node 20 (which reads
 // the .wasm from disk, so no fetch is needed: --no-experimental-fetch is fine).
 
 const isNode = typeof process === 'object' && typeof process.versions?.node === 'string';

@@ -1,16 +1,21 @@
 // The meshseq viewer: open a .msq (and optionally its original), play it,
 // and see what compression did (per-vertex error heat map, side by side, the
-// numbers). Decoding runs in msq_worker.js, GOF by GOF: playback starts with
-// the first GOF. URL parameters ?msq=URL&ref=URL open files served next to
-// the page (what `meshseq view` prints).
+// numbers). The .msq is loaded and played by the three.js loader
+// (three/MSQLoader.js: decoding in workers, GOF by GOF, playback from the
+// first GOF, a few GOFs held); the numbers come from a second pass over the
+// GOFs through the same loader (decodeGof), frames fed to the metrics in
+// order and not kept. URL parameters ?msq=URL&ref=URL open files served next
+// to the page (what `meshseq view` prints).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import { MSQLoader } from 'meshseq-three';
 import { ErrorAccumulator, vertexErrors } from './metrics.js';
 import { readReference } from './reference.js';
 
 const $ = (id) => document.getElementById(id);
-const DEFAULT_FPS = 25;  // when the file stores no frame rate (PC2 input)
+// The decoder (msq.js, dist/) is next to the page.
+const loader = new MSQLoader().setDecoderPath('./');
 
 // ---------------------------------------------------------------------------
 // State
@@ -18,22 +23,17 @@ const DEFAULT_FPS = 25;  // when the file stores no frame rate (PC2 input)
 const state = {
   msqName: '',
   header: null,
-  faces: null,
-  frames: [],            // decoded frames (Float32Array views), in order
-  decodedFrames: 0,      // frames 0 .. decodedFrames-1 are decoded
+  player: null,          // MSQPlayer: the decoded mesh and its playback
+  opening: 0,            // counts opens: a stale one's player is dropped
+  pass: 0,               // counts decoding passes: a stale one stops
+  decodedFrames: 0,      // frames 0 .. decodedFrames-1 went through the pass
   decodeMs: 0,
-  openMs: 0,
   firstGofMs: 0,
-  decodeStart: 0,
   decodeDone: false,
   ref: null,             // { frames, vertices, positions, name }
-  refFiles: null,        // original picked before the .msq, checked when the header arrives
   metrics: null,         // ErrorAccumulator, frames fed in order
   metricsResult: null,
   frame: 0,
-  playing: false,
-  time: 0,               // playback position in frames (fractional)
-  worker: null,
   error: '',
 };
 
@@ -74,15 +74,21 @@ function makeGeometry(vertices, faces) {
   return g;
 }
 
-function buildMeshes() {
-  for (const m of [meshDecoded, meshOriginal]) if (m) { m.parent.remove(m); m.geometry.dispose(); }
+// The decoded mesh is the player's (its positions follow the playback); it
+// gets a colour attribute for the heat map.
+function buildMeshes(player) {
+  if (meshOriginal) { meshOriginal.parent.remove(meshOriginal); meshOriginal.geometry.dispose(); }
   const { vertices } = state.header;
-  const gd = makeGeometry(vertices, state.faces);
-  gd.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * vertices), 3).setUsage(THREE.DynamicDrawUsage));
-  meshDecoded = new THREE.Mesh(gd, materials.shaded);
+  meshDecoded = player.mesh;
+  meshDecoded.material = materials.shaded;
+  meshDecoded.geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * vertices), 3).setUsage(THREE.DynamicDrawUsage));
   sceneDecoded.add(meshDecoded);
-  meshOriginal = new THREE.Mesh(makeGeometry(vertices, state.faces), materials.original);
+  meshOriginal = new THREE.Mesh(makeGeometry(vertices, player.geometry.index.array), materials.original);
   sceneOriginal.add(meshOriginal);
+}
+
+function decodedPositions() {
+  return meshDecoded.geometry.attributes.position.array;
 }
 
 function fitCamera(positions) {
@@ -155,7 +161,7 @@ function heatScaleMax() {
 function colourHeat(k) {
   const { vertices } = state.header;
   if (!errorScratch || errorScratch.length !== vertices) errorScratch = new Float32Array(vertices);
-  const err = vertexErrors(refFrame(k), state.frames[k], errorScratch);
+  const err = vertexErrors(refFrame(k), decodedPositions(), errorScratch);
   const max = heatScaleMax();
   const colors = meshDecoded.geometry.attributes.color;
   const out = colors.array;
@@ -182,21 +188,23 @@ function setPositions(mesh, positions) {
   mesh.geometry.computeBoundingSphere();
 }
 
-let shownFrame = -1, shownKey = '';
+let decoratedFrame = -1, decoratedKey = '';
 
-function showFrame(k) {
-  if (!meshDecoded || k >= state.decodedFrames) return;
+// What goes with the frame the player shows: the camera, the heat map, the
+// original beside it, the transport.
+function decorate() {
+  if (!state.player) return;
+  const k = state.player.frame;
   const heat = $('heat').checked && state.ref !== null;
   const side = $('side').checked && state.ref !== null;
   const key = `${heat}|${side}|${$('heat-scale').value}|${state.metricsResult !== null}`;
-  if (k === shownFrame && key === shownKey) return;
-  shownFrame = k;
-  shownKey = key;
-  setPositions(meshDecoded, state.frames[k]);
-  follow(state.frames[k]);
+  if (k === decoratedFrame && key === decoratedKey) return;
+  if (k !== decoratedFrame) follow(decodedPositions());
+  decoratedFrame = k;
+  decoratedKey = key;
   if (heat) colourHeat(k);
   if (side) setPositions(meshOriginal, refFrame(k));
-  updateFrameText();
+  setFrame(k);
 }
 
 function render() {
@@ -232,29 +240,19 @@ function render() {
 // ---------------------------------------------------------------------------
 // Playback
 
-function fps() {
-  return state.header && state.header.frameRate > 0 ? state.header.frameRate : DEFAULT_FPS;
-}
-
 let lastTick = performance.now();
 let fpsCounter = { frames: 0, since: performance.now(), shown: 0 };
 
 function tick(now) {
   const dt = Math.min(0.25, (now - lastTick) / 1000);
   lastTick = now;
-  if (state.playing && state.header) {
-    const F = state.header.frames;
-    let t = state.time + dt * fps() * Number($('speed').value);
-    if (t >= F) {
-      if ($('loop').checked) t %= F;
-      else { t = F - 1; setPlaying(false); }
-    }
-    // Not decoded yet: wait at the last decoded frame.
-    if (Math.floor(t) >= state.decodedFrames) t = Math.max(0, state.decodedFrames - 1);
-    state.time = t;
-    setFrame(Math.floor(t));
+  const player = state.player;
+  if (player) {
+    player.playbackRate = Number($('speed').value);
+    player.loop = $('loop').checked;
+    player.update(dt);
+    decorate();
   }
-  showFrame(state.frame);
   render();
   fpsCounter.frames += 1;
   if (now - fpsCounter.since > 1000) {
@@ -278,9 +276,18 @@ function updateFrameText() {
 }
 
 function setPlaying(on) {
-  state.playing = on;
-  $('play').textContent = on ? 'Pause' : 'Play';
-  if (on) state.time = state.frame;
+  if (on) state.player?.play();
+  else state.player?.pause();
+  updatePlayButton();
+}
+
+function updatePlayButton() {
+  $('play').textContent = state.player?.playing ? 'Pause' : 'Play';
+}
+
+// The player decodes the GOF a seek lands in; a failure is its 'error' event.
+function seekFrame(k) {
+  state.player?.seekFrame(k).catch(() => {});
 }
 
 // ---------------------------------------------------------------------------
@@ -301,7 +308,7 @@ function setStats() {
     rows.push(['size', fmtBytes(h.bytes), 'size']);
     rows.push(['bpvf', h.bpvf.toFixed(3), 'bpvf']);
     rows.push(['ratio', `${(raw / h.bytes).toFixed(1)} : 1 vs float32`]);
-    rows.push(['frames', `${h.frames} (${h.frameRate > 0 ? `${h.frameRate} fps` : `rate not stored, playing at ${DEFAULT_FPS} fps`})`]);
+    rows.push(['frames', `${h.frames} (${h.frameRate > 0 ? `${h.frameRate} fps` : `rate not stored, playing at ${state.player?.frameRate} fps`})`]);
     rows.push(['vertices', h.vertices.toLocaleString('en')]);
     rows.push(['faces', h.faces.toLocaleString('en')]);
     rows.push(['coder', `${h.profile} profile, GOF ${h.gofSize}, ${h.levels} levels, ${h.clusters} cluster${h.clusters > 1 ? 's' : ''}`]);
@@ -359,77 +366,87 @@ function updateStatus() {
   else setStatus('ready', state.ref ? 'Ready: decoded and compared with the original.' : 'Ready (open the original to see the error).');
 }
 
-// Feeds the decoded frames that have an original to the accumulator, in order.
-function advanceMetrics() {
-  if (!state.ref || !state.metrics || state.metricsResult) return;
-  while (state.metrics.frames < state.decodedFrames) {
-    const k = state.metrics.frames;
-    state.metrics.addFrame(refFrame(k), state.frames[k]);
+function refresh() {
+  updateControls();
+  setStats();
+  updateStatus();
+  updateFrameText();
+}
+
+// Decodes every GOF once, in order, through the loader (its workers), and
+// feeds the frames to the metrics when there is an original: the decode time
+// and the numbers. Started again when an original arrives.
+async function decodePass() {
+  const pass = ++state.pass;
+  const player = state.player;
+  Object.assign(state, { decodedFrames: 0, decodeMs: 0, decodeDone: false, metricsResult: null });
+  state.metrics = state.ref ? new ErrorAccumulator(state.header.vertices) : null;
+  const n = 3 * state.header.vertices;
+  try {
+    for (let g = 0; g < state.header.gofCount; ++g) {
+      const gof = await player.decodeGof(g);
+      if (pass !== state.pass) return;
+      state.decodeMs += gof.ms;
+      for (let t = 0; t < gof.frames && state.metrics; ++t) {
+        state.metrics.addFrame(refFrame(gof.first + t), gof.positions.subarray(t * n, (t + 1) * n));
+      }
+      state.decodedFrames = gof.first + gof.frames;
+      refresh();
+    }
+    state.decodeDone = true;
+    if (state.metrics) state.metricsResult = state.metrics.result();
+  } catch (err) {
+    if (pass === state.pass) setStatus('error', err.message ?? String(err));
   }
-  if (state.metrics.frames === state.header.frames) state.metricsResult = state.metrics.result();
+  if (pass === state.pass) refresh();
 }
 
 // ---------------------------------------------------------------------------
 // Opening files
 
 function resetDecoded() {
-  state.worker?.terminate();
+  state.player?.dispose();
+  ++state.pass;
   Object.assign(state, {
-    header: null, faces: null, frames: [], decodedFrames: 0, decodeMs: 0, openMs: 0, firstGofMs: 0, decodeDone: false,
-    metrics: null, metricsResult: null, frame: 0, time: 0, error: '',
+    header: null, player: null, decodedFrames: 0, decodeMs: 0, firstGofMs: 0, decodeDone: false,
+    metrics: null, metricsResult: null, frame: 0, error: '',
   });
-  setPlaying(false);
-  shownFrame = -1;
+  meshDecoded = null;
+  decoratedFrame = -1;
+  updatePlayButton();
 }
 
-function openMsq(buffer, name) {
+async function openMsq(buffer, name) {
   resetDecoded();
+  const opening = ++state.opening;
   state.msqName = name;
   setStatus('loading', `Opening ${name}…`);
-  state.decodeStart = performance.now();
-  const worker = new Worker(new URL('./msq_worker.js', import.meta.url), { type: 'module' });
-  state.worker = worker;
-  worker.onerror = (e) => setStatus('error', `decoder worker: ${e.message ?? 'failed to start'}`);
-  worker.onmessage = ({ data }) => {
-    if (worker !== state.worker) return;
-    switch (data.type) {
-      case 'header':
-        state.header = data.header;
-        state.faces = data.faces;
-        buildMeshes();
-        $('frame-slider').max = String(data.header.frames - 1);
-        if (state.ref && !checkRefMatches()) state.ref = null;
-        if (state.ref) state.metrics = new ErrorAccumulator(data.header.vertices);
-        break;
-      case 'gof': {
-        const n = 3 * state.header.vertices;
-        for (let t = 0; t < data.frames; ++t) state.frames[data.first + t] = data.positions.subarray(t * n, (t + 1) * n);
-        if (data.g === 0) {
-          state.firstGofMs = performance.now() - state.decodeStart;
-          fitCamera(state.frames[0]);
-          $('play').disabled = false;
-          $('frame-slider').disabled = false;
-        }
-        state.decodedFrames = data.first + data.frames;
-        advanceMetrics();
-        break;
-      }
-      case 'done':
-        state.decodeMs = data.decodeMs;
-        state.openMs = data.openMs;
-        state.decodeDone = true;
-        advanceMetrics();
-        break;
-      case 'error':
-        setStatus('error', data.message);
-        return;
-    }
-    updateControls();
-    setStats();
-    updateStatus();
-    updateFrameText();
-  };
-  worker.postMessage({ type: 'open', buffer, name }, [buffer]);
+  const start = performance.now();
+  let player;
+  try {
+    player = await loader.parseAsync(buffer, name);
+  } catch (err) {
+    if (opening === state.opening) setStatus('error', err.message ?? String(err));
+    return;
+  }
+  if (opening !== state.opening) {
+    player.dispose();
+    return;
+  }
+  state.firstGofMs = performance.now() - start;
+  state.player = player;
+  state.header = player.header;
+  player.interpolation = THREE.InterpolateDiscrete;  // the decoded frames as they are: their error is what is shown
+  player.addEventListener('error', (e) => setStatus('error', e.message));
+  player.addEventListener('finished', updatePlayButton);
+  buildMeshes(player);
+  fitCamera(decodedPositions());
+  $('frame-slider').max = String(state.header.frames - 1);
+  $('play').disabled = false;
+  $('frame-slider').disabled = false;
+  if (state.ref && !checkRefMatches()) state.ref = null;
+  refresh();
+  decodePass();
 }
 
 function checkRefMatches() {
@@ -451,12 +468,11 @@ async function openReference(files) {
     state.metricsResult = null;
     if (state.header) {
       if (!checkRefMatches()) { state.ref = null; return; }
-      state.metrics = new ErrorAccumulator(state.header.vertices);
-      advanceMetrics();
+      decodePass();
     }
     $('heat').checked = true;
     $('side').checked = true;
-    shownFrame = -1;
+    decoratedFrame = -1;
   } catch (err) {
     state.ref = null;
     setStatus('error', err.message ?? String(err));
@@ -511,19 +527,16 @@ async function openFromQuery() {
 
 $('file-msq').addEventListener('change', (e) => openPicked(e.target.files));
 $('file-ref').addEventListener('change', (e) => openPicked(e.target.files));
-$('play').addEventListener('click', () => setPlaying(!state.playing));
-$('frame-slider').addEventListener('input', (e) => {
-  const k = Math.min(Number(e.target.value), Math.max(0, state.decodedFrames - 1));
-  state.time = k;
-  setFrame(k);
-});
-$('follow').addEventListener('input', () => { if (state.frames[state.frame]) followCenter = centroid(state.frames[state.frame]); });
-for (const id of ['heat', 'side', 'wireframe', 'heat-scale']) $(id).addEventListener('input', () => { shownFrame = -1; setStats(); });
+$('play').addEventListener('click', () => setPlaying(!state.player?.playing));
+$('frame-slider').addEventListener('input', (e) => seekFrame(Number(e.target.value)));
+$('follow').addEventListener('input', () => { if (meshDecoded) followCenter = centroid(decodedPositions()); });
+for (const id of ['heat', 'side', 'wireframe', 'heat-scale']) $(id).addEventListener('input', () => { decoratedKey = ''; setStats(); });
 document.addEventListener('keydown', (e) => {
   if (e.target instanceof HTMLInputElement && e.target.type !== 'checkbox' && e.target.type !== 'range') return;
-  if (e.key === ' ') { e.preventDefault(); if (state.header) setPlaying(!state.playing); }
-  if (e.key === 'ArrowRight' && state.header) setFrame(Math.min(state.frame + 1, state.decodedFrames - 1));
-  if (e.key === 'ArrowLeft' && state.header) setFrame(Math.max(state.frame - 1, 0));
+  if (!state.player) return;
+  if (e.key === ' ') { e.preventDefault(); setPlaying(!state.player.playing); }
+  if (e.key === 'ArrowRight') seekFrame(Math.min(state.frame + 1, state.header.frames - 1));
+  if (e.key === 'ArrowLeft') seekFrame(Math.max(state.frame - 1, 0));
 });
 window.addEventListener('dragover', (e) => { e.preventDefault(); $('drop-hint').hidden = false; });
 window.addEventListener('dragleave', (e) => { if (e.relatedTarget === null) $('drop-hint').hidden = true; });
@@ -538,7 +551,8 @@ window.meshseqViewer = {
   get frame() { return state.frame; },
   get frames() { return state.header?.frames ?? 0; },
   get decodedFrames() { return state.decodedFrames; },
-  get playing() { return state.playing; },
+  get playing() { return state.player?.playing ?? false; },
+  get player() { return state.player; },
   get header() { return state.header; },
   get metrics() { return state.metricsResult; },
   get decodeMs() { return state.decodeDone ? state.decodeMs : null; },
