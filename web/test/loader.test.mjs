@@ -14,7 +14,7 @@
 //     player's 'error' event) with the native decoder's one line, and no
 //     uncaught exception.
 import assert from 'node:assert/strict';
-import { execFileSync } from 'node:child_process';
+import { execFileSync, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -86,6 +86,11 @@ async function drawnPixels(page) {
   });
 }
 
+function arrayBuffer(file) {
+  const b = fs.readFileSync(file);
+  return b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
+}
+
 function bitsOf(floats) {
   return Array.from(new Uint32Array(floats.buffer, floats.byteOffset, floats.length));
 }
@@ -97,7 +102,7 @@ function assertBits(actual, expected, what) {
 }
 
 test(`the example page plays ${name}; the frames it shows equal the native decoder's bit for bit`, { timeout: 180000 }, async () => {
-  const native = readPc2(fs.readFileSync(path.join(dir, `${name}.native.pc2`)).buffer.slice(0));
+  const native = readPc2(arrayBuffer(path.join(dir, `${name}.native.pc2`)));
   const n = 3 * native.vertices;
   const frame = (k) => native.positions.subarray(k * n, (k + 1) * n);
   const { page, problems } = await openExample(`${name}.msq`);
@@ -108,6 +113,12 @@ test(`the example page plays ${name}; the frames it shows equal the native decod
   // It plays: the frame shown advances, the canvas shows the mesh.
   const start = await page.evaluate(() => player.frame);
   await page.waitForFunction((s) => player.frame >= s + 5, start, { timeout: 30000 });
+  // The screenshot at a fixed frame (web/examples/screenshot-chicken.png is one).
+  await page.evaluate(async (k) => {
+    player.pause();
+    await player.seekFrame(k);
+    await new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve)));
+  }, Math.min(info.frames - 1, 120));
   assert.ok(await drawnPixels(page) > 2000, 'the canvas shows the mesh');
   const shot = path.join(dir, `example-${name}.png`);
   await page.screenshot({ path: shot });
@@ -185,9 +196,17 @@ test(`the example page plays ${name}; the frames it shows equal the native decod
 test('looping a 100-GOF file three times: memory stays at a few GOFs', { timeout: 240000 }, async () => {
   const { page, problems } = await openExample('sample-long.msq');
   const cdp = await context.newCDPSession(page);
+  // Measured paused (decodes in flight land first), after two collections
+  // (array buffers are freed by a task after the collection that found them).
   const heap = async () => {
-    await cdp.send('HeapProfiler.collectGarbage');
+    await page.evaluate(() => player.pause());
+    await page.waitForTimeout(300);
+    for (let i = 0; i < 2; ++i) {
+      await cdp.send('HeapProfiler.collectGarbage');
+      await page.waitForTimeout(100);
+    }
     const h = await cdp.send('Runtime.getHeapUsage');
+    await page.evaluate(() => player.play());
     return { js: h.usedSize, buffers: h.backingStorageSize, total: h.usedSize + h.backingStorageSize };
   };
   const info = await page.evaluate(() => {
@@ -218,11 +237,51 @@ test('looping a 100-GOF file three times: memory stays at a few GOFs', { timeout
   assert.ok(last.stats.maxCachedGofs <= lookahead + 2, JSON.stringify(last.stats));
   assert.ok(last.stats.decodedGofs >= 3 * info.gofs, 'every GOF decoded again each loop');
   for (const s of samples) {
-    // At most a handful of GOFs more than at load (where 3 are held), and
+    // The same few GOFs held as at load, give or take the window's size;
     // never more after the third loop than after the first: nothing accumulates.
-    assert.ok(s.total - base.total < 6 * info.gofBytes, `loop ${s.loop}: ${mb(s.total)} MB vs ${mb(base.total)} MB at load`);
+    assert.ok(s.total - base.total < (lookahead + 2) * info.gofBytes, `loop ${s.loop}: ${mb(s.total)} MB vs ${mb(base.total)} MB at load`);
   }
   assert.ok(last.total - samples[0].total < 2 * info.gofBytes, `grew ${mb(last.total - samples[0].total)} MB from loop 1 to 3`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('the package as npm packs it plays a .msq with its own decoder (no setDecoderPath)', { timeout: 120000 }, async (t) => {
+  const npm = spawnSync('npm', ['--version']);
+  if (npm.status !== 0) return t.skip('npm not found (apt-get install npm)');
+  // npm runs pack_decoder.mjs (prepack): the decoder is copied into three/decoder/ (gitignored).
+  const packed = JSON.parse(execFileSync('npm', ['pack', '--json', '--pack-destination', dir], {
+    cwd: path.join(web, 'three'), stdio: ['ignore', 'pipe', 'pipe'], encoding: 'utf8',
+  }));
+  const unpacked = path.join(dir, 'pkg');
+  fs.rmSync(unpacked, { recursive: true, force: true });
+  fs.mkdirSync(unpacked);
+  execFileSync('tar', ['-xzf', path.join(dir, packed[0].filename), '-C', unpacked]);
+  const manifest = JSON.parse(fs.readFileSync(path.join(unpacked, 'package', 'package.json'), 'utf8'));
+  assert.equal(manifest.name, 'meshseq-three');
+  assert.equal(manifest.private, false);
+  assert.ok(manifest.peerDependencies.three);
+  for (const f of ['MSQLoader.js', 'MSQPlayer.js', 'MSQWorker.js', 'README.md', 'decoder/msq.js', 'decoder/dist/msq_wasm.js',
+    'decoder/dist/msq_wasm.wasm']) {
+    assert.ok(fs.existsSync(path.join(unpacked, 'package', f)), `${f} in ${packed[0].filename}`);
+  }
+  // A page importing 'meshseq-three' from the unpacked package, as from node_modules.
+  fs.writeFileSync(path.join(dir, 'pack.html'), `<!doctype html><meta charset="utf-8"><link rel="icon" href="data:,">
+<script type="importmap">{ "imports": { "three": "/node_modules/three/build/three.module.js",
+  "meshseq-three": "/data/pkg/package/MSQLoader.js" } }</script>
+<script type="module">
+import { MSQLoader } from 'meshseq-three';
+new MSQLoader().load('/data/sample.msq', (p) => { window.result = { frames: p.frameCount, frame: p.frame }; },
+  undefined, (e) => { window.result = { error: e.message }; });
+</script>`);
+  const page = await context.newPage();
+  const problems = [];
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(`${server.url}data/pack.html`);
+  const result = await (await page.waitForFunction(() => window.result, null, { timeout: 60000 })).jsonValue();
+  const frames = readPc2(arrayBuffer(path.join(dir, 'sample.native.pc2'))).frames;
+  assert.deepEqual(result, { frames, frame: 0 });
+  console.log(`${packed[0].filename}: ${packed[0].entryCount} files, ${packed[0].size} bytes; plays sample.msq from its decoder/`);
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -1,7 +1,8 @@
 // MSQPlayer (three/MSQPlayer.js) in Node, on the real WASM decoder (msq.js)
 // called in-process where the browser uses MSQLoader's workers: the frames
 // it shows equal the native decoder's bit for bit; linear interpolation
-// blends as documented; playback waits for GOFs rather than skipping, loops,
+// blends as documented; playback waits for GOFs rather than skipping (also
+// after a long delta), loops,
 // plays backwards, finishes; the GOFs held stay within the window while a
 // 100-GOF file loops; a damaged GOF is an 'error' event and a rejected seek,
 // never an exception. Files from prepare.sh ($MESHSEQ_WEB_TEST_DIR).
@@ -144,19 +145,22 @@ test('playing a 100-GOF file: every frame in order, no skip, three loops, at mos
   assert.ok(maxHeld <= player.lookahead + 2, `held ${maxHeld}`);
   assert.ok(stats.decodedGofs >= 3 * gofCount, `decoded ${stats.decodedGofs}`);
   assert.ok(stats.waits > 0, 'the test made playback wait');
-  // Frames shown: 0, 8, 16, ... each loop, none skipped while waiting.
-  assert.ok(seen.length >= (3 * frames) / 8, `${seen.length} frames shown`);
+  // Frames shown: forward by at most the 8 asked for (less where playback
+  // waited at the end of the decoded GOFs), so no GOF is skipped.
+  const gofsShown = new Set();
   for (let i = 1; i < seen.length; ++i) {
     const step = (seen[i] - seen[i - 1] + frames) % frames;
-    assert.equal(step, 8, `frame ${seen[i - 1]} then ${seen[i]}`);
+    assert.ok(step >= 1 && step <= 8, `frame ${seen[i - 1]} then ${seen[i]}`);
+    gofsShown.add(Math.floor(seen[i] / player.header.gofSize));
   }
+  assert.equal(gofsShown.size, gofCount);
   console.log(`sample-long: ${frames} frames, ${gofCount} GOFs, 3 loops: ${JSON.stringify(stats)}, ` +
     `${decoder.log.requests.length} decode requests, ${decoder.log.cancelled} cancelled`);
   player.dispose();
   assert.equal(decoder.log.closed, true);
 });
 
-test('backwards, without loop, a long delta, and the finished event', async (t) => {
+test('backwards, a long delta, without loop and the finished event', async (t) => {
   if (!need(t, 'sample-long.msq')) return;
   const { player, decoder } = await open('sample-long.msq');
   const { frames, gofSize } = player.header;
@@ -175,12 +179,22 @@ test('backwards, without loop, a long delta, and the finished event', async (t) 
   player.update(1 / player.frameRate);
   assert.equal(player.frame, 5 * gofSize - 1);
   assert.ok(decoder.log.requests.includes(3), `requested ${decoder.log.requests}`);
-  // A delta beyond the window is a jump (as after a hidden tab).
+  // A delta far beyond the decoded GOFs (as after a hidden tab) goes no
+  // further than they reach: no GOF is skipped.
   player.playbackRate = 1;
-  player.update((40 * gofSize) / player.frameRate);
-  await settle();
-  player.update(0);
-  assert.equal(player.frame, 45 * gofSize - 1);
+  decoder.log.requests.length = 0;
+  const from = player.frame;
+  for (let i = 0; i < 12; ++i) {
+    const before = player.frame;
+    player.update((40 * gofSize) / player.frameRate);
+    assert.ok(player.frame - before <= (player.lookahead + 1) * gofSize, `${before} -> ${player.frame}`);
+    await settle();
+  }
+  const reached = player.frame;
+  assert.ok(reached > from + 4 * gofSize, `${from} -> ${reached}`);
+  for (let g = Math.floor(from / gofSize) + 1; g <= Math.floor(reached / gofSize); ++g) {
+    assert.ok(decoder.log.requests.includes(g), `GOF ${g} decoded on the way`);
+  }
   // No loop: stops on the last frame with 'finished'; play() starts over.
   player.loop = false;
   let finished = 0;

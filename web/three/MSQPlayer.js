@@ -6,8 +6,8 @@
 // `lookahead` GOFs after it in the playing direction); GOFs are requested from
 // the decoder as they enter the window and dropped as they leave it, so memory
 // stays at a few GOFs whatever the file's length. A seek decodes the GOF it
-// lands in. When playback reaches a GOF that is not decoded yet the playhead
-// waits (as a video buffers) rather than skipping frames.
+// lands in. Playback never passes a frame that is not decoded: it goes as far
+// as the decoded GOFs reach and waits there (as a video buffers).
 //
 // Timing: frame k is at time k / frameRate and lasts one frame period, so
 // duration = frameCount / frameRate and a loop takes exactly that long.
@@ -300,23 +300,23 @@ export class MSQPlayer extends EventDispatcher {
       }
     }
     p = snap(p);
-    if (!this._available(p)) {
-      const { k, w } = this._sample(p);
-      const window = this._window();
-      const needed = [this._gofOf(k), this._gofOf(w > 0 ? k + 1 : k)];
-      if (needed.some((g) => this._failed.has(g))) {
-        this._playing = false;
+    this._stalled = !this._available(p);
+    if (this._stalled) {
+      // Not decoded yet: as far toward it as the decoded frames reach, never
+      // past a frame that is not decoded (a long delta, after a hidden tab or
+      // at a high rate, cannot skip GOFs); then wait there.
+      this._stats.waits += 1;
+      const dir = df < 0 ? -1 : 1;
+      const reach = this._reach(Math.floor(Math.abs(df)), dir);
+      if (!reach) {
+        const next = this._step(Math.floor(this._pos), dir);
+        if (next !== null && this._failed.has(this._gofOf(next.frame))) this._playing = false;
+        this._schedule();  // the direction or the window may have changed
         return;
       }
-      // Within the decoding window: wait for it. Beyond it (a long delta,
-      // e.g. after the tab was hidden): jump there as a seek does.
-      if (needed.every((g) => window.includes(g))) {
-        if (!this._stalled) this._stats.waits += 1;
-        this._stalled = true;
-        return;
-      }
+      ({ frame: p, wrapped } = reach);
+      finished = false;
     }
-    this._stalled = false;
     this._pos = p;
     this._schedule();
     if (wrapped) this.dispatchEvent({ type: 'loop' });
@@ -324,6 +324,28 @@ export class MSQPlayer extends EventDispatcher {
       this._playing = false;
       this.dispatchEvent({ type: 'finished' });
     }
+  }
+
+  // The frame after k in direction dir: { frame, wrapped }, null at an end
+  // when not looping.
+  _step(k, dir) {
+    const next = k + dir;
+    if (next >= 0 && next < this.frameCount) return { frame: next, wrapped: false };
+    return this.loop ? { frame: (next + this.frameCount) % this.frameCount, wrapped: true } : null;
+  }
+
+  // The furthest frame at most `steps` frames from the playhead in direction
+  // dir with every frame on the way decoded: { frame, wrapped }, or null.
+  _reach(steps, dir) {
+    let k = Math.floor(this._pos), wrapped = false, best = null;
+    for (let i = 0; i < steps; ++i) {
+      const next = this._step(k, dir);
+      if (!next || this._frameData(next.frame) === null) break;
+      k = next.frame;
+      wrapped ||= next.wrapped;
+      best = { frame: k, wrapped };
+    }
+    return best;
   }
 
   // Shows the playhead's frame when its data is decoded; settles the seeks.

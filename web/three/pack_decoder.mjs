@@ -20,4 +20,4 @@ for (const f of files) {
   fs.mkdirSync(new URL('./', to), { recursive: true });
   fs.copyFileSync(new URL(f, web), to);
 }
-console.log(`pack_decoder: ${files.join(', ')} -> ${fileURLToPath(out)}`);
+process.stderr.write(`pack_decoder: ${files.join(', ')} -> ${fileURLToPath(out)}\n`);  // stdout is npm pack --json's
