@@ -9,6 +9,9 @@
 //   - looping sample-long.msq (1600 frames, 100 GOFs) three times keeps the
 //     page's memory (JS heap and ArrayBuffers after a GC, over CDP) at a few
 //     GOFs: far below the decoded file;
+//   - the package as `npm pack` makes it plays with its own decoder/, and the
+//     loader served from another origin (a CDN) starts its workers through a
+//     blob;
 //   - damaged files (truncated, a flipped byte in the first or the last GOF,
 //     not a .msq, missing) and a wrong decoder path give onError (or the
 //     player's 'error' event) with the native decoder's one line, and no
@@ -282,6 +285,31 @@ new MSQLoader().load('/data/sample.msq', (p) => { window.result = { frames: p.fr
   const frames = readPc2(arrayBuffer(path.join(dir, 'sample.native.pc2'))).frames;
   assert.deepEqual(result, { frames, frame: 0 });
   console.log(`${packed[0].filename}: ${packed[0].entryCount} files, ${packed[0].size} bytes; plays sample.msq from its decoder/`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
+test('the loader served from another origin (a CDN): workers started through a blob, the decoder fetched with CORS', { timeout: 60000 }, async () => {
+  const cdn = server.url.replace('127.0.0.1', 'localhost');
+  fs.writeFileSync(path.join(dir, 'cdn.html'), `<!doctype html><meta charset="utf-8"><link rel="icon" href="data:,">
+<script type="importmap">{ "imports": { "three": "${cdn}node_modules/three/build/three.module.js",
+  "meshseq-three": "${cdn}three/MSQLoader.js" } }</script>
+<script type="module">
+import { MSQLoader } from 'meshseq-three';
+new MSQLoader().setDecoderPath('${cdn}').load('/data/sample.msq', async (p) => {
+  await p.seekFrame(p.frameCount - 1);  // a GOF decoded by the second worker too
+  window.result = { frames: p.frameCount, frame: p.frame };
+}, undefined, (e) => { window.result = { error: e.message }; });
+</script>`);
+  const page = await context.newPage();
+  const problems = [];
+  page.on('pageerror', (e) => problems.push(e.message));
+  await page.goto(`${server.url}data/cdn.html`);
+  const result = await (await page.waitForFunction(() => window.result, null, { timeout: 60000 })).jsonValue();
+  const frames = readPc2(arrayBuffer(path.join(dir, 'sample.native.pc2'))).frames;
+  assert.deepEqual(result, { frames, frame: frames - 1 });
+  const workers = page.workers().map((w) => w.url());
+  assert.ok(workers.length > 0 && workers.every((u) => u.startsWith(`blob:${server.url.slice(0, -1)}`)), workers.join(' '));
   assert.deepEqual(problems, []);
   await page.close();
 });

@@ -1,6 +1,7 @@
 // A static file server on 127.0.0.1 for the browser tests of the loader: the
 // web/ folder at /, and $MESHSEQ_WEB_TEST_DIR's files at /data/. Regular
-// files inside those folders only (no symlinks, no '..').
+// files inside those folders only (no symlinks, no '..'); any origin may read
+// them (CORS), so the same server as http://localhost:PORT is another origin.
 import fs from 'node:fs';
 import http from 'node:http';
 import path from 'node:path';
@@ -53,6 +54,8 @@ export async function serve(mounts) {
       'Content-Type': TYPES[path.extname(file)] ?? 'application/octet-stream',
       'Content-Length': body.length,
       'Cache-Control': 'no-store',
+      // The loader served "from a CDN": the other origin of the same server (loader.test.mjs).
+      'Access-Control-Allow-Origin': '*',
     });
     res.end(body);
   });

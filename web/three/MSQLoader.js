@@ -7,7 +7,8 @@
 //   const player = await loader.loadAsync('chicken.msq');
 //   scene.add(player.mesh);
 //   player.play();
-//   renderer.setAnimationLoop(() => { player.update(clock.getDelta()); renderer.render(scene, camera); });
+//   const timer = new THREE.Timer();
+//   renderer.setAnimationLoop((t) => { player.update(timer.update(t).getDelta()); renderer.render(scene, camera); });
 //
 // The result is an MSQPlayer (MSQPlayer.js): the mesh and its playback. It
 // resolves once the first GOF is decoded; the rest streams GOF by GOF through
@@ -28,8 +29,6 @@ export class MSQError extends Error {
     this.name = 'MSQError';
   }
 }
-
-const CANCELLED = Symbol('cancelled');
 
 function baseUrl() {
   return globalThis.document?.baseURI ?? globalThis.location?.href ?? import.meta.url;
@@ -53,16 +52,17 @@ function ownBytes(data) {
 }
 
 // Module workers must come from the page's origin: one served elsewhere (a
-// CDN) is started through a same-origin blob that imports it.
+// CDN) is started through a same-origin blob that imports it (one blob per
+// worker script, kept: workers may start at any time).
+const shims = new Map();
+
 function startWorker(url) {
   const href = new URL(url).href;
-  if (globalThis.location && new URL(href).origin !== globalThis.location.origin) {
-    const shim = URL.createObjectURL(new Blob([`import ${JSON.stringify(href)};`], { type: 'text/javascript' }));
-    const worker = new Worker(shim, { type: 'module' });
-    URL.revokeObjectURL(shim);
-    return worker;
+  if (!globalThis.location || new URL(href).origin === globalThis.location.origin) return new Worker(href, { type: 'module' });
+  if (!shims.has(href)) {
+    shims.set(href, URL.createObjectURL(new Blob([`import ${JSON.stringify(href)};`], { type: 'text/javascript' })));
   }
-  return new Worker(href, { type: 'module' });
+  return new Worker(shims.get(href), { type: 'module' });
 }
 
 // Up to `limit` workers, one task at a time each; tasks queue in order and
@@ -101,7 +101,7 @@ class DecoderPool {
       const i = this.queue.indexOf(task);
       if (i >= 0) {
         this.queue.splice(i, 1);
-        task.reject(CANCELLED);
+        task.reject(new MSQError(`${file.name}: ${type === 'decode' ? `GOF ${args.g}` : type} cancelled`));
       }
     };
     if (this.broken) task.reject(this.broken);
@@ -267,7 +267,7 @@ export class MSQLoader extends Loader {
     } catch (err) {
       if (player) player.dispose();
       else pool.closeFile(file);
-      throw err === CANCELLED ? new MSQError(`${name}: the loader was disposed`) : err;
+      throw err;
     }
   }
 

@@ -122,9 +122,11 @@ export class MSQPlayer extends EventDispatcher {
     return { ...this._stats, cachedGofs: this._cache.size, pendingGofs: this._pending.size };
   }
 
+  // At the end of a playback that does not loop, starts over.
   play() {
-    const end = this.playbackRate >= 0 ? this.frameCount - 1 : 0;
-    if (!this.loop && this._pos === end && this.frameCount > 1) this.seekFrame(this.frameCount - 1 - end).catch(() => {});
+    const last = this.frameCount - 1;
+    const [end, start] = this.playbackRate >= 0 ? [last, 0] : [0, last];
+    if (!this.loop && this._pos === end && last > 0) this.seekFrame(start).catch(() => {});
     this._playing = true;
     return this;
   }
@@ -158,7 +160,7 @@ export class MSQPlayer extends EventDispatcher {
   }
 
   // Advances the playhead by `delta` seconds when playing and shows the
-  // frame: call it once per rendered frame (delta from THREE.Clock).
+  // frame: call it once per rendered frame (delta: THREE.Timer's getDelta()).
   update(delta) {
     if (this._disposed) return this;
     if (this._playing && Number.isFinite(delta) && delta !== 0) this._advance(delta * this.frameRate * this.playbackRate);
