@@ -405,6 +405,7 @@ async function decodePass() {
 // Opening files
 
 function resetDecoded() {
+  meshDecoded?.removeFromParent();
   state.player?.dispose();
   ++state.pass;
   Object.assign(state, {
