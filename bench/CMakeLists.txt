@@ -6,3 +6,9 @@ target_link_libraries(bench_connectivity PRIVATE meshseq_lib benchmark::benchmar
 
 # Rate-distortion benchmark against the paper's baselines (bench/rd).
 add_subdirectory(rd)
+
+# Research probes (bench/experiments), built on request only.
+option(MESHSEQ_BUILD_EXPERIMENTS "Build the research probes in bench/experiments" OFF)
+if(MESHSEQ_BUILD_EXPERIMENTS)
+  add_subdirectory(experiments)
+endif()
