@@ -67,6 +67,7 @@ struct Params {
   int basis_order = -1;        // DPCM order of the basis (-1: chosen per component)
   QuantizerOptions quant;      // dead zone / RDOQ of the coefficients
   double step_exponent = 0.0;  // q_k = q (rms_k / rms_0)^step_exponent
+  uint32_t max_k = 0;          // at most this many components per window (0: no cap)
   bool verbose = false;
 };
 
@@ -592,6 +593,7 @@ WindowResult code_window(const Sequence3& s, const WindowBasis& w, const Params&
     }
     kept = chosen;
   }
+  if (p.max_k && kept.size() > p.max_k) kept.resize(p.max_k);
   const Trial t = code_components(cand, kept, x, p, g, q, s.vertices, false);
   res.basis_bits = t.r.basis_bits, res.coef_bits = t.r.coef_bits, res.components = t.r.components;
   res.side += t.r.side;
@@ -605,9 +607,11 @@ struct PointResult {
   uint32_t max_k = 0;
 };
 
+// `recon_out`: when not null, receives every reconstructed frame.
 PointResult code_sequence(const Sequence3& s, const std::vector<WindowBasis>& windows, const Params& p,
-                          const CodingGraph& g, double q) {
+                          const CodingGraph& g, double q, std::vector<float>* recon_out) {
   PointResult pr;
+  if (recon_out) recon_out->assign(s.pos.size(), 0.0f);
   CodingState st;
   ErrorAccumulator acc(s.vertices);
   const size_t stride = 3 * size_t{s.vertices};
@@ -625,12 +629,45 @@ PointResult code_sequence(const Sequence3& s, const std::vector<WindowBasis>& wi
     for (uint32_t t = 0; t < w.n; ++t) {
       for (size_t i = 0; i < stride; ++i) frame[i] = static_cast<float>(recon(t, static_cast<Eigen::Index>(i)));
       acc.add_frame(std::span<const float>(s.pos.data() + (w.first + t) * stride, stride), frame);
+      if (recon_out) std::copy(frame.begin(), frame.end(), recon_out->begin() + (w.first + t) * stride);
     }
   }
   pr.mean_k /= s.frames;
   pr.bits = pr.basis + pr.coef + pr.mean + pr.side;
   pr.kg = acc.result().kg_error_percent;
   return pr;
+}
+
+// ||G - E(G)||, E(G) the per-frame mean of each coordinate (the KG norm).
+double spread(const Sequence3& s) {
+  double sum = 0;
+  const size_t stride = 3 * size_t{s.vertices};
+  for (uint32_t t = 0; t < s.frames; ++t) {
+    const float* f = s.pos.data() + t * stride;
+    for (int a = 0; a < 3; ++a) {
+      double m = 0;
+      for (uint32_t v = 0; v < s.vertices; ++v) m += f[3 * size_t{v} + a];
+      m /= s.vertices;
+      for (uint32_t v = 0; v < s.vertices; ++v) sum += (f[3 * size_t{v} + a] - m) * (f[3 * size_t{v} + a] - m);
+    }
+  }
+  return std::sqrt(sum);
+}
+
+void write_pc2(const std::string& path, const Sequence3& s, const std::vector<float>& frames) {
+  SequenceInfo info;
+  info.frame_count = s.frames, info.vertex_count = s.vertices;
+  io::SinkOptions so;
+  so.overwrite = true;
+  auto sink = io::open_sink(path, info, nullptr, so);
+  if (!sink.ok()) throw std::runtime_error(std::string(sink.status().message()));
+  const size_t stride = 3 * size_t{s.vertices};
+  for (uint32_t t = 0; t < s.frames; ++t) {
+    if (!(*sink)->write_frame(std::span<const float>(frames.data() + t * stride, stride)).ok()) {
+      throw std::runtime_error("write " + path);
+    }
+  }
+  if (!(*sink)->finish().ok()) throw std::runtime_error("finish " + path);
 }
 
 int run(int argc, char** argv) {
@@ -659,6 +696,15 @@ int run(int argc, char** argv) {
       "--rdoq", [&](int64_t) { p.quant.codec = false, p.quant.rdoq = true; }, "RD-optimised residuals");
   app.add_option("--mu", p.quant.mu, "RDOQ Lagrangian (step^2 per bit)");
   app.add_option("--q", qlist, "steps as -log2(step / diagonal), comma separated");
+  std::string write_recon, write_residual, reference;
+  app.add_option("--max-k", p.max_k, "at most this many components per window");
+  app.add_option("--write-recon", write_recon, "write the reconstruction (PC2; one step only)");
+  app.add_option("--write-residual", write_residual, "write input - reconstruction (PC2; one step only)");
+  app.add_option("--ref", reference,
+                 "the original of a compensated input (PC2): KG relative to its spread (the compensation is undone "
+                 "exactly)");
+  bool even = false;
+  app.add_flag("--even", even, "windows of nearly equal length");
   app.add_flag("-v", p.verbose);
   CLI11_PARSE(app, argc, argv);
   p.basis = basis == "joint" ? BasisMode::kJoint : basis == "axis" ? BasisMode::kPerAxis : BasisMode::kShared;
@@ -672,11 +718,24 @@ int run(int argc, char** argv) {
   // File header and chunk index (as a .msq has), connectivity and permutation.
   const double file_bits = 8.0 * (64 + static_cast<double>(enc->bytes.size()));
 
+  // KG of an input that is the original minus a displacement the decoder
+  // adds back: the error is the same, the spread the original's.
+  double kg_scale = 1.0;
+  if (!reference.empty()) {
+    const Sequence3 r = load(obj, reference);
+    kg_scale = spread(s) / spread(r);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<WindowBasis> windows;
   const uint32_t wlen = p.window == 0 ? s.frames : p.window;
-  for (uint32_t f = 0; f < s.frames; f += wlen)
-    windows.push_back(analyse_window(s, f, std::min(wlen, s.frames - f), p));
+  // Windows of at most wlen frames: the last one shorter, or (--even) all of
+  // nearly equal length.
+  const uint32_t count = (s.frames + wlen - 1) / wlen;
+  for (uint32_t i = 0, f = 0; i < count; ++i) {
+    const uint32_t len = even ? (s.frames - f) / (count - i) : std::min(wlen, s.frames - f);
+    windows.push_back(analyse_window(s, f, len, p));
+    f += len;
+  }
   const double t_analysis = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const double vf = static_cast<double>(s.vertices) * s.frames;
@@ -688,7 +747,15 @@ int run(int argc, char** argv) {
     const double qexp = std::stod(qlist.substr(pos, end - pos));
     pos = end + 1;
     const auto t1 = std::chrono::steady_clock::now();
-    const PointResult r = code_sequence(s, windows, p, g, s.diagonal * std::exp2(-qexp));
+    std::vector<float> recon;
+    PointResult r = code_sequence(s, windows, p, g, s.diagonal * std::exp2(-qexp),
+                                  write_recon.empty() && write_residual.empty() ? nullptr : &recon);
+    r.kg *= kg_scale;
+    if (!write_recon.empty()) write_pc2(write_recon, s, recon);
+    if (!write_residual.empty()) {
+      for (size_t i = 0; i < recon.size(); ++i) recon[i] = s.pos[i] - recon[i];
+      write_pc2(write_residual, s, recon);
+    }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     std::printf("%s,%u,%.2f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.1f,%u,%.1f\n", name.c_str(), wlen, qexp,
                 (r.bits + file_bits) / vf, r.kg, r.basis / vf, r.coef / vf, r.mean / vf, r.side / vf, file_bits / vf,
