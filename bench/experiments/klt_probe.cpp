@@ -69,6 +69,7 @@ struct Params {
   double step_exponent = 0.0;  // q_k = q (rms_k / rms_0)^step_exponent
   uint32_t max_k = 0;          // at most this many components per window (0: no cap)
   bool verbose = false;
+  bool measuring = false;  // costing components alone (no decoding check)
 };
 
 // Side information per window a chunk would carry: framing and CRC (8
@@ -200,7 +201,7 @@ struct FieldSet {
 
 // Codes frames [first, last) as one stream (or one per frame), lf or hf.
 void code_group(FieldSet& fs, size_t first, size_t last, bool lf, bool one_stream, const CodingGraph& g,
-                const std::vector<int32_t>* first_ref, const QuantizerOptions& qo) {
+                const std::vector<int32_t>* first_ref, const QuantizerOptions& qo, bool check = true) {
   if (first >= last) return;
   const size_t n3 = fs.input[first].size();
   auto run = [&](size_t a, size_t b) {
@@ -229,7 +230,11 @@ void code_group(FieldSet& fs, size_t first, size_t last, bool lf, bool one_strea
       dframes[k - a].predictors = &dpreds[k - a];
       dframes[k - a].ref = frames[k - a].ref;
     }
-    if (!codec::decode_spatial(bytes, dframes, g, lf) || dvalues != values) {
+    // (Not for the streams that only cost components for the choice of K:
+    // what a decoder runs is then the final streams alone.)
+    if (!check) {
+      dvalues = values;
+    } else if (!codec::decode_spatial(bytes, dframes, g, lf) || dvalues != values) {
       throw std::runtime_error("spatial decode mismatch");
     }
     for (size_t k = a; k < b; ++k) {
@@ -374,8 +379,8 @@ FieldSet code_fields(Layout l, const Params& p, const CodingGraph& g, double* bi
   fs.frame_bits.assign(fs.input.size(), 0.0);
   const size_t lf =
       p.lf_frames < 0 ? fs.input.size() : std::min<size_t>(fs.input.size(), static_cast<size_t>(p.lf_frames));
-  code_group(fs, 0, lf, true, p.one_stream, g, nullptr, p.quant);
-  code_group(fs, lf, fs.input.size(), false, p.one_stream, g, nullptr, p.quant);
+  code_group(fs, 0, lf, true, p.one_stream, g, nullptr, p.quant, !p.measuring);
+  code_group(fs, lf, fs.input.size(), false, p.one_stream, g, nullptr, p.quant, !p.measuring);
   *bits = std::accumulate(fs.stream_bits.begin(), fs.stream_bits.end(), 0.0);
   return fs;
 }
@@ -464,7 +469,7 @@ Trial code_components(const Candidates& cand, const std::vector<size_t>& kept, c
   const Eigen::Index n = xc.rows();
   const Eigen::Index kk = static_cast<Eigen::Index>(kept.size());
   Params pp = p;
-  if (measure) pp.one_stream = false;
+  if (measure) pp.one_stream = false, pp.measuring = true;
   std::vector<double> qk;
   for (size_t k : kept) qk.push_back(grid_step(q * std::pow(cand.rms[k] / cand.rms[0], p.step_exponent)));
   tr.recon = MatrixXd::Zero(n, xc.cols());
