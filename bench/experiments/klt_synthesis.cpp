@@ -6,8 +6,10 @@
 // For counting instructions per vertex-frame under callgrind, not for timing:
 //   valgrind --tool=callgrind klt_synthesis N V K
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <vector>
 
 namespace {
@@ -54,8 +56,13 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < b.size(); ++i) b[i] = static_cast<float>(i % 7) * 0.01f;
   for (size_t i = 0; i < c.size(); ++i) c[i] = static_cast<float>(i % 11) * 0.1f;
   synthesize(b.data(), c.data(), n, v, k, out.data());
-  double sum = 0;
-  for (float x : out) sum += x;
-  std::printf("%zu frames x %zu vertices, K %zu: checksum %.6g\n", n, v, k, sum);
+  // FNV-1a of the output's bits: equal for every build that computes the same floats.
+  uint64_t hash = 14695981039346656037ull;
+  for (float x : out) {
+    uint32_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    hash = (hash ^ bits) * 1099511628211ull;
+  }
+  std::printf("%zu frames x %zu vertices, K %zu: hash %016llx\n", n, v, k, static_cast<unsigned long long>(hash));
   return 0;
 }
