@@ -34,6 +34,7 @@ case $what in
     for w in 16 32 64 128 256 0; do klt shared-w$w 7.5,8,8.5,9,9.5,10,10.5,11 "$seqs" --window $w; done
     for b in shared axis joint; do klt $b-256 7.5,8,8.5,9,9.5,10,10.5,11 "$seqs" --window 256 --even --basis $b; done
     for w in 32 64 128 256; do klt jw$w $fine "$seqs" --basis joint --window $w --even; done
+    klt jw16 7,8,9,10,11 "$seqs" --basis joint --window 16 --even
     klt jw0 $fine chicken --basis joint --window 0
     klt jc0 $fine "$seqs" --basis joint --window 256 --even --center 0
     j="--basis joint --window 256 --even"
@@ -48,12 +49,13 @@ case $what in
     klt jkl0 7,8,9,10,11 "$c" $j --k-lambda 0
     klt jkl2 7,8,9,10,11 "$c" $j --k-lambda 2
     klt jse0.1 7,8,9,10,11 "$c" $j --step-exponent 0.1
-    klt jse-0.1 7,8,9,10,11 "$c" $j --step-exponent -0.1
+    klt jse-0.1 7,8,9,10,11 "$seqs" $j --step-exponent -0.1
     klt jdz0.25 7,8,9,10,11 "$c" $j --own-quantizer --dead-zone 0.25
     klt jrdoq 7,8,9,10,11 "$c" $j --rdoq
     klt jc0oq0.12 7,8,9,10,11 "$c" $j --center 0 --own-quantizer --dead-zone 0.12
     klt jc0dz0.05 7,8,9,10,11 "$c" $j --center 0 --own-quantizer --dead-zone 0.05
     klt jc0k96 $fine "$c" $j --center 0 --max-k 96
+    klt jc0lf20 7,8,9,10,11 "$c" $j --center 0 --lf 20
     ;;
   motion)
     for s in $seqs; do
