@@ -55,13 +55,15 @@ endif()
 set(MESHSEQ_PCH_HEADERS <algorithm> <array> <cstdint> <cstring> <functional> <memory> <mutex>
     <span> <string> <string_view> <vector> <fmt/format.h>)
 
-# meshseq_add_test(NAME SOURCES... LIBS ...): one GoogleTest binary per
-# component, registered with ctest test by test.
+# meshseq_add_test(NAME SOURCES... LIBS ... [LIST_AT_TEST_TIME]): one
+# GoogleTest binary per component, registered with ctest test by test.
+# LIST_AT_TEST_TIME lists its tests when ctest runs rather than after the
+# build (tests made from data files: a file added is a test without a rebuild).
 function(meshseq_add_test name)
   if(NOT MESHSEQ_BUILD_TESTS OR MESHSEQ_DECODER_ONLY)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "LIST_AT_TEST_TIME" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} meshseq_testing GTest::gtest_main)
   if(MESHSEQ_PCH)
@@ -71,7 +73,11 @@ function(meshseq_add_test name)
   if(MESHSEQ_BUILD_TOOLS)
     add_dependencies(${name} meshseq)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(ARG_LIST_AT_TEST_TIME)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 DISCOVERY_MODE PRE_TEST)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 # Real data lives outside the repository; tests skip where it is absent.
@@ -89,5 +95,9 @@ if(NOT MESHSEQ_DECODER_ONLY)
   # build the test that replays their committed inputs.
   if(MESHSEQ_FUZZ OR MESHSEQ_BUILD_TESTS)
     add_subdirectory(fuzz)
+  endif()
+  # The golden files of every format version and their test (testdata/README.md).
+  if(MESHSEQ_BUILD_TESTS AND MESHSEQ_BUILD_TOOLS)
+    add_subdirectory(testdata)
   endif()
 endif()
