@@ -100,4 +100,10 @@ if(NOT MESHSEQ_DECODER_ONLY)
   if(MESHSEQ_BUILD_TESTS AND MESHSEQ_BUILD_TOOLS)
     add_subdirectory(testdata)
   endif()
+  # Every tracked C++ file formatted with .clang-format (skipped, exit 77,
+  # where clang-format is missing).
+  if(MESHSEQ_BUILD_TESTS)
+    add_test(NAME clang_format COMMAND ${CMAKE_SOURCE_DIR}/scripts/check_format.sh)
+    set_tests_properties(clang_format PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
 endif()

@@ -6,7 +6,8 @@
 # time (peak memory). gltfpack comes from npm when node and npm are present
 # (optional: the benchmark says so when they are not).
 # Fuzzing and the sanitizer suite (scripts/fuzz.sh, docs/ROBUSTNESS.md): clang
-# and its runtime libraries (libFuzzer, ASan, UBSan).
+# and its runtime libraries (libFuzzer, ASan, UBSan). The format check
+# (scripts/check_format.sh, a test): clang-format.
 # Web viewer: emscripten (the WASM decoder; Debian's 3.1.6, uses the
 # machine's Node.js), chromium (the browser test); then `npm ci` in web/
 # (three.js, playwright-core, pinned by web/package-lock.json) when npm is
@@ -32,7 +33,7 @@ packages=(
   xz-utils zstd gnuplot-nox time
   libeigen3-dev python3
   emscripten chromium
-  clang libclang-rt-dev
+  clang libclang-rt-dev clang-format
 )
 # npm for web/: the machine's Node.js may bring its own (NodeSource's nodejs
 # includes npm, and Debian's npm package would conflict with it).
