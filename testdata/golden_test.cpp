@@ -3,14 +3,13 @@
 // coordinate bit for bit as NAME.expected.pc2 holds them, and the faces in
 // the order and rotation of NAME.expected.obj (absent for a point cloud).
 // `meshseq info` must read it too (it checks the optional model chunk, which
-// decoders skip). The CLI is the interface because its contract is the
+// decoders skip) and report the folder's version. The CLI is the interface because its contract is the
 // stable one; the outputs are read back with the io readers, a mesh decoded
 // to .glb (faces and frames in one file, bit-exact).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <bit>
-#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -99,19 +98,17 @@ std::string first_difference(const Sequence& want, const Sequence& got) {
 // What a golden file must satisfy; "" when it does. Used by the golden test
 // and by the test that a changed byte is noticed.
 std::string check_golden(const Golden& g, const std::string& msq, const TempDir& dir) {
-  // The preamble, which no CRC covers: magic, the folder's version, reserved 0.
+  // The reserved preamble bytes 10-11, which no CRC covers and today's
+  // decoder does not read, must be 0 (docs/FORMAT.md "File").
   const std::vector<uint8_t> bytes = testing::read_bytes(msq);
-  static constexpr uint8_t kMagic[8] = {0x89, 'M', 'S', 'Q', '\r', '\n', 0x1a, '\n'};
-  if (bytes.size() < 12 || std::memcmp(bytes.data(), kMagic, 8) != 0) return "no .msq magic";
-  const unsigned version = bytes[8] | bytes[9] << 8;
-  if (version != g.version) return fmt::format("format version {} in folder v{}", version, g.version);
-  if (bytes[10] != 0 || bytes[11] != 0) return "reserved preamble bytes are not 0";
-
+  if (bytes.size() < 12 || bytes[10] != 0 || bytes[11] != 0) return "reserved preamble bytes are not 0";
   const std::string out = dir.file(g.faces.empty() ? "decoded.pc2" : "decoded.glb");
   auto d = run_meshseq({"decode", "-i", msq, "-o", out, "-y"});
   if (d.exit_code != 0) return "decode failed: " + d.err;
-  auto info = run_meshseq({"info", "-i", msq});
+  auto info = run_meshseq({"info", "-i", msq, "--json"});
   if (info.exit_code != 0) return "info failed: " + info.err;
+  const auto version = nlohmann::json::parse(info.out)["version"].get<unsigned>();
+  if (version != g.version) return fmt::format("format version {} in folder v{}", version, g.version);
   auto want = read_sequence(g.positions.string(), g.faces.string());
   if (!want.ok()) return "expected output unreadable: " + want.status().message();
   auto got = read_sequence(out);
@@ -130,8 +127,8 @@ TEST_P(GoldenFile, DecodesToItsStoredOutput) {
 
 // The premise of the golden files: a decoder that reads one byte of a file
 // differently is noticed. Each chunk's CRC-32 catches any change within 4
-// bytes of it, the optional model chunk's through `info`, the preamble and
-// the trailer are checked exactly, and whatever a decoder read differently
+// bytes of it, the optional model chunk's through `info`, the preamble (the
+// reserved bytes by check_golden) and the trailer are checked exactly, and whatever a decoder read differently
 // and still accepted would show in the output. Sampled positions (the
 // first 16 bytes, then every 97th, and the last 12), each byte inverted.
 TEST_P(GoldenFile, AnyChangedByteIsNoticed) {
