@@ -18,9 +18,6 @@ inline constexpr int kExitUsage = 2;
 
 // Where a subcommand's action goes once CLI11 has parsed its options.
 using Action = std::function<int()>;
-struct Registry {
-  Action* selected = nullptr;
-};
 
 // Prints "meshseq: <message>" on stderr and returns 1 (0 for ok). Usage
 // errors (exit 2) are CLI11 parse errors and the commands' own argument

@@ -26,6 +26,8 @@
 
 namespace meshseq::connectivity {
 
+// The input (or output) vertex of a dummy vertex: none. Shared by the cut,
+// the Touma-Gotsman encoder and its decoder.
 inline constexpr uint32_t kDummyVertex = 0xFFFFFFFFu;
 
 struct ClosedManifold {

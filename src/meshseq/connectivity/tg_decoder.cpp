@@ -5,6 +5,7 @@
 // vertex count.
 #include <numeric>
 
+#include "meshseq/connectivity/manifold_cut.h"
 #include "meshseq/connectivity/permutation_coder.h"
 #include "meshseq/connectivity/tg_coder.h"
 #include "meshseq/connectivity/tg_common.h"
@@ -13,8 +14,6 @@
 
 namespace meshseq::connectivity {
 namespace {
-
-constexpr uint32_t kDummy = 0xFFFFFFFFu;
 
 struct Header {
   uint64_t flags = 0;
@@ -82,7 +81,7 @@ class TgDecoder {
   Status choice(ConqueredFace* face);
   Status emit(const ConqueredFace& f);
   Status read_extra_faces();
-  bool is_dummy(ElementIndex e) const { return output_of_order_[lists_.vertex(e)] == kDummy; }
+  bool is_dummy(ElementIndex e) const { return output_of_order_[lists_.vertex(e)] == kDummyVertex; }
   Status over_budget() const {
     return LimitExceeded("connectivity: split and merge walks exceed {} steps per face at face {}", kWalkStepsPerFace,
                          faces_done_);
@@ -97,7 +96,7 @@ class TgDecoder {
   const DecodeLimits& limits_;
   tg::Models models_;
   ActiveLists lists_;
-  std::vector<uint32_t> output_of_order_;  // output vertex of each manifold vertex, kDummy
+  std::vector<uint32_t> output_of_order_;  // output vertex of each manifold vertex, kDummyVertex
   std::vector<uint32_t> valence_of_order_;
   uint32_t dummies_left_ = 0;  // in the current component
   uint32_t next_output_ = 0;
@@ -134,7 +133,7 @@ Status TgDecoder::read_vertex(bool may_be_dummy, const tg::ValenceNeighbourhood&
 Status TgDecoder::add_vertex(bool ok, bool dummy, uint32_t valence, uint32_t* order) {
   valence_sum_ += ok ? valence : 0;
   if (!ok || valence_sum_ > 3 * h_.faces) return where("valence beyond the face count");
-  uint32_t out = kDummy;
+  uint32_t out = kDummyVertex;
   if (!dummy) {
     if ((h_.flags & tg::kHasCopies) && dec_.decode(models_.is_copy)) {
       uint32_t distance = 0;
@@ -160,7 +159,7 @@ Status TgDecoder::emit(const ConqueredFace& f) {
   const uint32_t a = output_of_order_[lists_.vertex(f.a)];
   const uint32_t x = output_of_order_[lists_.vertex(f.x)];
   const uint32_t b = output_of_order_[lists_.vertex(f.b)];
-  if (a == kDummy || x == kDummy || b == kDummy) return {};
+  if (a == kDummyVertex || x == kDummyVertex || b == kDummyVertex) return {};
   if (faces_.size() + h_.extra_faces >= limits_.max_triangles) {
     return LimitExceeded("connectivity: more than the decoder limit of {} triangles", limits_.max_triangles);
   }

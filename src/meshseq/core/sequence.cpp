@@ -95,108 +95,120 @@ StatusOr<Sequence> read_all(FrameSource& source) {
   });
 }
 
+namespace {
+
+// A source of blocks (the decoder, which decodes the next block on its own
+// threads meanwhile): its frames are written from its buffer. nullopt when
+// the source has no blocks.
+std::optional<Status> copy_blocks(FrameSource& source, FrameSink& sink) {
+  const size_t floats = source.info().floats_per_frame();
+  const uint32_t count = source.info().frame_count;
+  if (count == 0 || floats == 0) return std::nullopt;
+  uint32_t first = 0;
+  MESHSEQ_ASSIGN_OR_RETURN(std::span<const float> block, source.read_block(0, &first));
+  if (block.empty()) return std::nullopt;
+  for (uint32_t k = 0; k < count;) {
+    if (k > 0) {
+      MESHSEQ_ASSIGN_OR_RETURN(block, source.read_block(k, &first));
+    }
+    if (first != k || block.empty() || block.size() % floats != 0) {
+      return Internal("copy_frames: block of frame {} starts at {}", k, first);
+    }
+    for (size_t at = 0; at < block.size() && k < count; at += floats, ++k) {
+      MESHSEQ_RETURN_IF_ERROR(sink.write_frame(block.subspan(at, floats)));
+    }
+  }
+  return sink.finish();
+}
+
+#if !defined(__EMSCRIPTEN__)
+// With a second core, frames are read (decoded) on one thread and written on
+// this one, through a ring of at most 64 frames or 32 MB, so memory stays
+// independent of the sequence's length. nullopt without a second core or
+// when no thread can be had.
+std::optional<Status> copy_through_ring(FrameSource& source, FrameSink& sink) {
+  const uint32_t count = source.info().frame_count;
+  const size_t stride = source.info().floats_per_frame();
+  if (count <= 1 || stride == 0 || std::thread::hardware_concurrency() <= 1) return std::nullopt;
+  const size_t slots = std::clamp<size_t>((size_t{32} << 20) / (stride * sizeof(float)), 2, 64);
+  // Each side wakes the other once per `batch` frames, not per frame
+  // (a wake-up costs both threads a system call and a context switch).
+  const uint32_t batch = static_cast<uint32_t>(std::max<size_t>(1, slots / 4));
+  std::vector<std::vector<float>> ring(slots, std::vector<float>(stride));
+  std::mutex mutex;
+  std::condition_variable changed;
+  uint32_t produced = 0, consumed = 0;
+  bool stop = false, producer_waiting = false, consumer_waiting = false;
+  Status read_status;
+  auto enough_produced = [&] { return stop || produced >= std::min(count, consumed + batch); };
+  auto enough_free = [&] { return stop || slots - (produced - consumed) >= batch; };
+  auto produce = [&] {
+    for (uint32_t k = 0; k < count; ++k) {
+      {
+        std::unique_lock lock(mutex);
+        if (produced - consumed >= slots) {
+          producer_waiting = true;
+          changed.wait(lock, enough_free);
+          producer_waiting = false;
+        }
+        if (stop) return;
+      }
+      // An exception may not leave the thread: no_throw turns it into a status.
+      Status s = no_throw("copy_frames", [&] { return source.read_frame(k, ring[k % slots]); });
+      std::lock_guard lock(mutex);
+      if (!s.ok()) {
+        read_status = std::move(s);
+        stop = true;
+      } else {
+        ++produced;
+      }
+      if (consumer_waiting && enough_produced()) changed.notify_all();
+      if (stop) return;
+    }
+  };
+  std::optional<std::thread> producer;
+  try {
+    producer.emplace(produce);
+  } catch (...) {
+    return std::nullopt;  // no thread to be had: the caller copies in turn
+  }
+  Status write_status;
+  for (uint32_t k = 0; k < count && write_status.ok(); ++k) {
+    {
+      std::unique_lock lock(mutex);
+      if (produced <= k && !stop) {
+        consumer_waiting = true;
+        changed.wait(lock, enough_produced);
+        consumer_waiting = false;
+      }
+      if (produced <= k) break;  // the reader failed
+    }
+    write_status = no_throw("copy_frames", [&] { return sink.write_frame(ring[k % slots]); });
+    std::lock_guard lock(mutex);
+    ++consumed;
+    if (!write_status.ok()) stop = true;
+    if (producer_waiting && enough_free()) changed.notify_all();
+  }
+  {
+    // The producer may wait for room that a failed write will not make.
+    std::lock_guard lock(mutex);
+    stop = stop || consumed < count;
+  }
+  changed.notify_all();
+  producer->join();
+  if (!read_status.ok()) return read_status;
+  if (!write_status.ok()) return write_status;
+  return sink.finish();
+}
+#endif
+
+}  // namespace
+
 Status copy_frames(FrameSource& source, FrameSink& sink) {
   return no_throw("copy_frames", [&]() -> Status {
-    const size_t floats = source.info().floats_per_frame();
-    if (source.info().frame_count > 0 && floats > 0) {
-      // A source of blocks (the decoder, which decodes the next block on its
-      // own threads meanwhile): its frames are written from its buffer.
-      uint32_t first = 0;
-      MESHSEQ_ASSIGN_OR_RETURN(std::span<const float> block, source.read_block(0, &first));
-      if (!block.empty()) {
-        for (uint32_t k = 0; k < source.info().frame_count;) {
-          if (k > 0) {
-            MESHSEQ_ASSIGN_OR_RETURN(block, source.read_block(k, &first));
-          }
-          if (first != k || block.empty() || block.size() % floats != 0) {
-            return Internal("copy_frames: block of frame {} starts at {}", k, first);
-          }
-          for (size_t at = 0; at < block.size() && k < source.info().frame_count; at += floats, ++k) {
-            MESHSEQ_RETURN_IF_ERROR(sink.write_frame(block.subspan(at, floats)));
-          }
-        }
-        return sink.finish();
-      }
-    }
+    if (std::optional<Status> s = copy_blocks(source, sink)) return *std::move(s);
 #if !defined(__EMSCRIPTEN__)
-    // With a second core, frames are read (decoded) on one thread and written
-    // on this one, through a ring of at most 64 frames or 32 MB, so memory
-    // stays independent of the sequence's length.
-    const uint32_t count = source.info().frame_count;
-    const size_t stride = source.info().floats_per_frame();
-    if (count > 1 && stride > 0 && std::thread::hardware_concurrency() > 1) {
-      const size_t slots = std::clamp<size_t>((size_t{32} << 20) / (stride * sizeof(float)), 2, 64);
-      // Each side wakes the other once per `batch` frames, not per frame
-      // (a wake-up costs both threads a system call and a context switch).
-      const uint32_t batch = static_cast<uint32_t>(std::max<size_t>(1, slots / 4));
-      std::vector<std::vector<float>> ring(slots, std::vector<float>(stride));
-      std::mutex mutex;
-      std::condition_variable changed;
-      uint32_t produced = 0, consumed = 0;
-      bool stop = false, producer_waiting = false, consumer_waiting = false;
-      Status read_status;
-      auto enough_produced = [&] { return stop || produced >= std::min(count, consumed + batch); };
-      auto enough_free = [&] { return stop || slots - (produced - consumed) >= batch; };
-      auto produce = [&] {
-        for (uint32_t k = 0; k < count; ++k) {
-          {
-            std::unique_lock lock(mutex);
-            if (produced - consumed >= slots) {
-              producer_waiting = true;
-              changed.wait(lock, enough_free);
-              producer_waiting = false;
-            }
-            if (stop) return;
-          }
-          // An exception may not leave the thread: no_throw turns it into a status.
-          Status s = no_throw("copy_frames", [&] { return source.read_frame(k, ring[k % slots]); });
-          std::lock_guard lock(mutex);
-          if (!s.ok()) {
-            read_status = std::move(s);
-            stop = true;
-          } else {
-            ++produced;
-          }
-          if (consumer_waiting && enough_produced()) changed.notify_all();
-          if (stop) return;
-        }
-      };
-      std::optional<std::thread> producer;
-      try {
-        producer.emplace(produce);
-      } catch (...) {
-        // No thread to be had: copy in turn below.
-      }
-      if (producer) {
-        Status write_status;
-        for (uint32_t k = 0; k < count && write_status.ok(); ++k) {
-          {
-            std::unique_lock lock(mutex);
-            if (produced <= k && !stop) {
-              consumer_waiting = true;
-              changed.wait(lock, enough_produced);
-              consumer_waiting = false;
-            }
-            if (produced <= k) break;  // the reader failed
-          }
-          write_status = no_throw("copy_frames", [&] { return sink.write_frame(ring[k % slots]); });
-          std::lock_guard lock(mutex);
-          ++consumed;
-          if (!write_status.ok()) stop = true;
-          if (producer_waiting && enough_free()) changed.notify_all();
-        }
-        {
-          // The producer may wait for room that a failed write will not make.
-          std::lock_guard lock(mutex);
-          stop = stop || consumed < count;
-        }
-        changed.notify_all();
-        producer->join();
-        if (!read_status.ok()) return read_status;
-        if (!write_status.ok()) return write_status;
-        return sink.finish();
-      }
-    }
+    if (std::optional<Status> s = copy_through_ring(source, sink)) return *std::move(s);
 #endif
     std::vector<float> frame(source.info().floats_per_frame());
     for (uint32_t k = 0; k < source.info().frame_count; ++k) {
