@@ -44,8 +44,8 @@ if(MESHSEQ_BUILD_TESTS AND NOT MESHSEQ_DECODER_ONLY)
 endif()
 
 # Precompiled headers (MESHSEQ_PCH): parsing the standard library, fmt and
-# GoogleTest costs 1-2 s per file, most of a test file's compilation. The
-# libraries precompile what nearly all their files include; every test
+# GoogleTest is most of a test file's compilation (docs/DECISIONS.md "Build
+# and test time"). The libraries precompile what nearly all their files include; every test
 # binary reuses one precompiled header (meshseq_test_pch, in
 # src/meshseq/CMakeLists.txt), so its flags must match the tests' (they do:
 # the tests' own definitions are only string macros the header never sees).

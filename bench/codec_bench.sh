@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Throughput and peak memory of meshseq encode and decode (issue 3's
-# figures): for each sequence and profile, encode to a KG-error target (rate
+# Throughput and peak memory of meshseq encode and decode (BENCHMARKS.md
+# "Codec throughput and memory"): for each sequence and profile, encode to a KG-error target (rate
 # control: a calibration pass and retries), encode in one pass at a fixed
 # --quality, decode the first file to PC2, time each with GNU time (the whole
 # process: reading the input, writing the output), and print a Markdown table.
@@ -30,13 +30,11 @@ trap 'rm -rf "$work"' EXIT
 # best_of N CMD...: prints "seconds maxrss_kib" of the fastest run. With
 # FRESH=PATH, PATH is removed before each run: the decodes write a new file
 # rather than replace one, because ext4 (auto_da_alloc) starts the writeback
-# of a file renamed over an existing one inside rename(), which adds 20 ms
-# for samba's 21 MB, a cost of the file system, not of the decoder.
-# The timed runs start the command directly (wall time to the microsecond,
-# the whole process: its start, reading the input, writing the output); the
-# peak memory comes from one more run under GNU time, whose own start and
-# wait would otherwise add about 6 ms to every time (measured: `/usr/bin/time
-# /bin/true` 9.9 ms, `/bin/true` 3.8 ms).
+# of a file renamed over an existing one inside rename(), a cost of the file
+# system, not of the decoder. The timed runs start the command directly (wall
+# time to the microsecond, the whole process: its start, reading the input,
+# writing the output); the peak memory comes from one more run under GNU
+# time, whose own start and wait would otherwise be timed too.
 best_of() {
   local n=$1; shift
   local best=""

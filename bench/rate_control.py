@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Rate control and allocation benchmarks (issue 4); run through bench/rate_control.sh.
+"""Rate control and allocation benchmarks; run through bench/rate_control.sh.
 
 sweep:   --bpvf R and --kg E on every sequence and profile: achieved against target,
          relative error, and the allocation's predicted against actual stream bits.

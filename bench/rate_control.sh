@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Rate control and allocation benchmarks of issue 4 (bench/rate_control.py):
+# Rate control and allocation benchmarks (bench/rate_control.py; BENCHMARKS.md
+# "Rate control" and "Model-based allocation against the best uniform step"):
 #
 #   bench/rate_control.sh sweep    --bpvf 0.5..8 and --kg 0.05..2, four sequences, both profiles:
 #                                  achieved against target (bench/results/rate_control.csv)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Rate-distortion benchmark (issue 6): every coder swept over its rate on the
+# Rate-distortion benchmark: every coder swept over its rate on the
 # sequences of ../shared/data (or those given), CSV + plots in bench/results,
 # summary between <!-- rd:begin --> and <!-- rd:end --> in BENCHMARKS.md.
 #

@@ -14,9 +14,9 @@ add_executable(meshseq
   report.cpp
 )
 target_link_libraries(meshseq PRIVATE meshseq_lib CLI11::CLI11 nlohmann_json::nlohmann_json)
-# One translation unit: CLI11 is header-only and its App costs 9-14 s of
-# compilation in every file that uses it (measured with g++ -O3 and with
-# clang's sanitizers): compiled once, the tool builds in a fraction of it.
+# One translation unit: CLI11 is header-only and its App is compiled again in
+# every file that uses it; compiled once, the tool builds in a fraction of
+# the time (docs/DECISIONS.md "Build and test time").
 set_target_properties(meshseq PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 install(TARGETS meshseq)
 meshseq_add_test(cli_test SOURCES cli_test.cpp LIBS meshseq_lib nlohmann_json::nlohmann_json)

@@ -1,5 +1,5 @@
 // Error metrics of a decoded sequence against its original, as `meshseq eval`
-// computes them (src/meshseq/metrics/metrics.cpp, DESIGN.md "Metrics"):
+// computes them (src/meshseq/metrics/metrics.h defines them):
 //   KG error = 100 ||G - G'||_F / ||G - E(G)||_F, E(G) the per-frame mean of
 //   each coordinate; RMSE over vertices and frames; max |coordinate error|.
 // Accumulated in double, frame by frame, in the same order as the C++ code, so

@@ -1,4 +1,4 @@
-# Rate-distortion benchmark (issue 6): the baseline coders as one tool, and a
+# Rate-distortion benchmark: the baseline coders as one tool, and a
 # test that runs the whole benchmark command on a tiny generated sequence.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(draco REQUIRED)

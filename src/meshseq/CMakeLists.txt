@@ -9,10 +9,9 @@ find_package(Threads REQUIRED)
 
 add_library(meshseq_dec STATIC)
 target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/src)
-# The compiled fmt: header-only fmt costs every file that formats about 3.5 s
-# of compilation (its implementation compiled again each time; 70 files, a
-# few minutes of CI). The WASM build's fmt::fmt is header-only
-# (web/wasm/fmt).
+# The compiled fmt: header-only fmt compiles its implementation again in
+# every file that formats (docs/DECISIONS.md "Build and test time"). The WASM
+# build's fmt::fmt is header-only (web/wasm/fmt).
 target_link_libraries(meshseq_dec PUBLIC fmt::fmt Threads::Threads)
 if(MESHSEQ_PCH)
   target_precompile_headers(meshseq_dec PRIVATE ${MESHSEQ_PCH_HEADERS})

@@ -1,13 +1,11 @@
 // Large buffers that a fresh process fills once per GOF (the quantized
 // values and the frames of a GOF, 1-10 MB): on Linux they are placed on 2 MB
 // boundaries and transparent huge pages are asked for before the first
-// write, so that filling 4 MB costs two page faults instead of a thousand
-// (under a hypervisor a fault costs about a microsecond, and a short decode
-// is mostly first touches). Measured on samba (175 frames x 9971 vertices,
-// 2 cores): `meshseq decode` to PC2 95 -> 76 ms, chicken 62 -> 53 ms (a
-// buffer of 1-2 MB is rounded up to one huge page: chicken's decode peaks
-// at 12.8 MB instead of 12.0). Where THP is off ("never") or there is no
-// such advice (WASM, other systems), these are plain allocations.
+// write, so that filling 4 MB costs two page faults instead of a thousand: a
+// short decode is mostly first touches of fresh memory (docs/DECISIONS.md
+// "Memory: huge pages" has the measurements). Where THP is off ("never") or
+// there is no such advice (WASM, other systems), these are plain
+// allocations.
 #pragma once
 
 #include <cstddef>

@@ -5,12 +5,11 @@
 // the dynamic loader picks one for the CPU it runs on (an ifunc). Everything
 // the function inlines (the range decoder, the models' updates) is compiled
 // for that target too: the cdf update becomes one 256-bit step instead of two
-// 128-bit ones, the renormalisation a single lzcnt. Measured on samba's
-// paper-profile file, in memory, one core: 3-5 % faster (docs/DECISIONS.md
-// "Decoder speed"; the default profile's spatial decoder, cloned the same
-// way, gained nothing and is not). The two versions compute the same
-// integers (no floating point is involved), so files and decodes do not
-// depend on the CPU; the tests run whichever the machine picks.
+// 128-bit ones, the renormalisation a single lzcnt (docs/DECISIONS.md
+// "Decoder speed" says what it gains, and why the default profile's spatial
+// decoder is not cloned). The two versions compute the same integers (no
+// floating point is involved), so files and decodes do not depend on the
+// CPU; the tests run whichever the machine picks.
 //
 // Only on x86-64 Linux with GCC or Clang (ifuncs need the GNU dynamic
 // loader); elsewhere (WASM, other systems) the macro is empty.

@@ -8,8 +8,8 @@
 // probability floor. The adaptation rate starts fast and slows down as a
 // context sees more symbols (1/4, 1/8, ... down to 1/128), which approximates
 // a frequency count for the many small contexts of a mesh coder and then
-// tracks drift. Measured (entropy_test): within 2% of the entropy for
-// p(1) >= 0.03, 5% at 0.01, 32% at 0.001.
+// tracks drift (entropy_test bounds its cost against the entropy;
+// docs/DECISIONS.md "The range coder").
 //
 // Contract of the decoder (safe for untrusted input): it never reads outside
 // its span; past the end it reads zero bytes and counts them, so a hot loop
@@ -78,8 +78,8 @@ struct BitModel {
 // whatever the cdf says, so no symbol is ever impossible (with N <= 32 the
 // floors take at most 1/1024 of the range). Decoding searches the edges
 // upwards from symbol 0 for N <= 16 (the small symbols are the frequent
-// ones: 25 % faster than a binary search on the paper profile's HF), by a
-// branch-free binary search for larger N.
+// ones), by a branch-free binary search for larger N (docs/DECISIONS.md
+// "Decoder speed" has the alternatives measured).
 inline constexpr int kSymbolProbBits = 15;
 inline constexpr uint32_t kSymbolProbOne = 1u << kSymbolProbBits;
 inline constexpr int kSymbolFloorBits = 15;
@@ -245,8 +245,6 @@ class RangeDecoder {
     if constexpr (N <= 16) {
       // Upwards from 0: the small symbols are the frequent ones, and each
       // edge is computed without waiting for the previous comparison.
-      // (Counting the edges at or below the code without a branch was
-      // measured 25 % slower on the paper profile's HF.)
       for (; s < N - 1; ++s) {
         const uint32_t e = split.edge(m, s + 1);
         if (code_ < e) {

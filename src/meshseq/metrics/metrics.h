@@ -1,6 +1,6 @@
-// Error metrics between a reference sequence G and a test sequence G'
-// (DESIGN.md "Metrics"), accumulated frame by frame so that no sequence needs
-// to be in memory:
+// Error metrics between a reference sequence G and a test sequence G' (the
+// KG error is the paper's, section 5), accumulated frame by frame so that no
+// sequence needs to be in memory:
 //   kg_error_percent = 100 ||G - G'||_F / ||G - E(G)||_F, E(G) holding in
 //                      column t the per-frame mean of each coordinate of G;
 //   rmse             = sqrt(sum over vertices and frames of |p - p'|^2 / (V F)),
