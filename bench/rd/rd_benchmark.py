@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Rate-distortion benchmark of meshseq against the paper's baselines and the
-tools users pick today (issue 6). Run it through scripts/rd_benchmark.sh.
+tools users pick today. Run it through scripts/rd_benchmark.sh.
 
 For every sequence and every coder it sweeps the coder's rate parameter,
 runs each encode and decode as a child process (wall time, peak resident
@@ -33,7 +33,7 @@ KG_TARGETS = (0.1, 0.2, 0.5)
 CSV_FIELDS = [
     "sequence", "vertices", "frames", "coder", "label", "param", "bytes", "bpvf",
     "connectivity_bpvf", "kg_error_percent", "psnr_db", "encode_seconds", "decode_seconds",
-    "encode_mvfps", "decode_mvfps", "encode_peak_mib", "decode_peak_mib", "note",
+    "encode_mvfps", "decode_mvfps", "encode_peak_mib", "decode_peak_mib", "note", "run",
 ]
 
 # meshseq configurations: (coder id, label, encode options).
@@ -168,6 +168,9 @@ class Bench:
         self.baselines = os.path.join(self.build, "bench", "rd", "rd_baselines")
         self.rows = []
         self.notes = []  # skipped coders and failures, for the summary
+        # Date and commit of this run, in every row: with --merge, rows of earlier
+        # runs are kept and the tables mark them.
+        self.run = "{} {}".format(datetime.date.today().isoformat(), git_head())
 
     def log(self, msg):
         print("rd_benchmark: " + msg, flush=True)
@@ -188,6 +191,7 @@ class Bench:
             "encode_seconds": "%.4f" % enc[0], "decode_seconds": "%.4f" % dec[0],
             "encode_mvfps": "%.4f" % (vf / enc[0] / 1e6), "decode_mvfps": "%.4f" % (vf / dec[0] / 1e6),
             "encode_peak_mib": "%.1f" % enc[1], "decode_peak_mib": "%.1f" % dec[1], "note": note,
+            "run": self.run,
         }
         self.rows.append(row)
         self.log("{} {} {}: {} bpvf, KG {} %".format(seq.name, coder, param, row["bpvf"], row["kg_error_percent"]))
@@ -369,6 +373,7 @@ def summarise(rows):
                 "dec_mem": max(float(r["decode_peak_mib"]) for r in rs),
                 "conn": statistics.median(float(r["connectivity_bpvf"]) for r in rs),
                 "note": rs[0]["note"],
+                "run": rs[0].get("run") or "an earlier run",
             }
     return out
 
@@ -553,8 +558,12 @@ def markdown(summary, pngs, md_path, csv_path, meta):
           "Run: {}, commit {}, {:.0f} min, on {}. All points: [{}]({}).".format(
               meta["date"], meta["commit"], meta["seconds"] / 60.0, meta["machine"], os.path.basename(csv_path),
               rel(csv_path)), ""]
-    if meta.get("merged"):
-        L += ["Rows of coders or sequences not run by this command were kept from an earlier run (`--merge`).", ""]
+    this_run = "{} {}".format(meta["date"], meta["commit"])
+    older = sorted({c["run"] for s in summary.values() for c in s["coders"].values() if c["run"] != this_run})
+    if older:
+        L += ["Rows marked * were kept from an earlier run (`--merge`: {}). Their rates are that run's; their "
+              "speed and memory, measured on another build in another hour, are not shown. "
+              "`bench/regenerate.sh` reruns every coder at one commit.".format(", ".join(older)), ""]
     L += ["bpvf at a KG error is interpolated on each coder's curve (the lower envelope of its points), linear in "
           "(log KG, bpvf) between the bracketing points; n/a when the sweep does not bracket it. Throughput is "
           "the median over the coder's points of vertices x frames / wall seconds of the encode or decode process "
@@ -573,13 +582,16 @@ def markdown(summary, pngs, md_path, csv_path, meta):
                 at = ["{:.2f} (lossless)".format(c["bpvf"]), "", ""]
             else:
                 at = [fmt(c["at"][t]) for t in KG_TARGETS]
-            cells = [LABELS.get(coder, coder)] + at + [
-                "{:.2f}".format(c["conn"]), "{:.2f}".format(c["enc"]), "{:.2f}".format(c["dec"]),
-                "{:.0f}".format(c["enc_mem"]), "{:.0f}".format(c["dec_mem"])]
+            if c["run"] == this_run:
+                cells = [LABELS.get(coder, coder)] + at + [
+                    "{:.2f}".format(c["conn"]), "{:.2f}".format(c["enc"]), "{:.2f}".format(c["dec"]),
+                    "{:.0f}".format(c["enc_mem"]), "{:.0f}".format(c["dec_mem"])]
+            else:
+                cells = [LABELS.get(coder, coder) + " *"] + at + ["{:.2f}".format(c["conn"]), "", "", "", ""]
             L.append("| " + " | ".join(cells) + " |")
         L.append("")
     L += ["### The paper's claims on chicken (figures 4-6)", ""] + claims(summary) + [""]
-    L += ["### The default profile against the paper's coder and Draco (issue 8)", ""] + beyond_paper(summary) + [""]
+    L += ["### The default profile against the paper's coder and Draco", ""] + beyond_paper(summary) + [""]
     conn = sorted({c["note"] for s in summary.values() for k, c in s["coders"].items() if k in ("tg", "pca")})
     if conn:
         L += ["Connectivity coder of the TG and PCA baselines: " + ", ".join(c.split(": ")[-1] for c in conn) +

@@ -1,0 +1,169 @@
+#!/usr/bin/env bash
+# Reruns every measurement of BENCHMARKS.md at the current commit and writes
+# each section between its markers (<!-- NAME:begin --> ... <!-- NAME:end -->),
+# so that the whole document comes from one commit and one sitting:
+#
+#   bench/regenerate.sh [--only NAME,NAME] [--runs N]
+#
+# Sections, in this order (NAME: command; about how long on 2 cores):
+#   codec         bench/codec_bench.sh --runs N (timing; 2 min)
+#   memory        peak RSS of chicken's 400 frames against its first 100 (1 min)
+#   wasm          web/bench/run.sh 9 and the native decoder on one core (timing; 2 min)
+#   connectivity  build/bench/bench_connectivity --table-only (timing; 1 min)
+#   rate          bench/rate_control.sh sweep (15 min)
+#   uniform       bench/rate_control.sh uniform (20 min)
+#   rd            scripts/rd_benchmark.sh, every coder (40 min)
+# The timed ones come first: run this when nothing else runs on the machine
+# (no builds, no tests, no other benchmark), or the figures measure the
+# neighbours. Needs ../shared/data (MESHSEQ_DATA_DIR), the Release build
+# (built here with scripts/build.sh), emscripten, node and chromium for wasm.
+# The work tree should be clean: the sections name the commit they measured.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+only=codec,memory,wasm,connectivity,rate,uniform,rd
+runs=5
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --only) only=$2; shift 2 ;;
+    --runs) runs=$2; shift 2 ;;
+    -h|--help) sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "regenerate: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+wanted() { [[ ",$only," == *",$1,"* ]]; }
+build=${MESHSEQ_BUILD_DIR:-build}
+data=${MESHSEQ_DATA_DIR:-../shared/data}
+doc=BENCHMARKS.md
+[ -d "$data/chicken" ] || { echo "regenerate: no real data in $data (set MESHSEQ_DATA_DIR)" >&2; exit 1; }
+if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
+  echo "regenerate: note: the work tree has changes; the sections will name commit $(git rev-parse --short HEAD)" >&2
+fi
+scripts/build.sh >/dev/null
+
+commit=$(git rev-parse --short HEAD)
+today=$(date +%F)
+cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -1)
+mem=$(awk '/^MemTotal/ { printf "%.0f GiB", $2 / 1024 / 1024 }' /proc/meminfo)
+machine="$(nproc) cores ($cpu), $mem, $(uname -sr), $(g++ --version | head -1)"
+run_line() { echo "Run: $today, commit $commit, on $machine."; }
+
+# section NAME: replaces the text between NAME's markers in BENCHMARKS.md with stdin.
+section() {
+  SECTION_TEXT=$(cat) python3 -c '
+import os, sys
+path, name = sys.argv[1], sys.argv[2]
+begin, end = "<!-- %s:begin -->" % name, "<!-- %s:end -->" % name
+text = open(path).read()
+if begin not in text or end not in text:
+    raise SystemExit("regenerate: %s has no %s ... %s" % (path, begin, end))
+head, rest = text.split(begin, 1)
+_, tail = rest.split(end, 1)
+open(path, "w").write(head + begin + "\n" + os.environ["SECTION_TEXT"].strip("\n") + "\n" + end + tail)
+' "$doc" "$1"
+  echo "regenerate: wrote section $1"
+}
+
+if wanted codec; then
+  table=$(bench/codec_bench.sh --runs "$runs")
+  section codec <<EOF
+Command:
+
+    bench/codec_bench.sh --runs $runs
+
+$(run_line)
+
+$table
+EOF
+fi
+
+if wanted memory; then
+  work=$(mktemp -d)
+  # The first 100 frames of chicken.pc2: its 32-byte header with the frame
+  # count (bytes 28-31; the vertex count is at 16) rewritten, then 100 frames.
+  python3 - "$data/chicken/chicken.pc2" "$work/chicken100.pc2" <<'EOF'
+import struct, sys
+src, dst = sys.argv[1], sys.argv[2]
+with open(src, "rb") as f:
+    head = bytearray(f.read(32))
+    vertices = struct.unpack_from("<i", head, 16)[0]
+    struct.pack_into("<i", head, 28, 100)
+    body = f.read(100 * vertices * 12)
+with open(dst, "wb") as f:
+    f.write(head + body)
+EOF
+  # peak CMD...: the peak RSS of CMD in KB; stops the script if CMD fails.
+  peak() {
+    /usr/bin/time -f %M -o "$work/rss" "$@" >/dev/null 2>"$work/err" || { cat "$work/err" >&2; exit 1; }
+    tail -1 "$work/rss"
+  }
+  rows=""
+  declare -a enc dec
+  for p in default paper; do
+    for n in 400 100; do
+      pc2=$data/chicken/chicken.pc2
+      [ "$n" = 100 ] && pc2=$work/chicken100.pc2
+      enc[n]=$(peak "$build/tools/meshseq" encode -i "$pc2" --mesh "$data/chicken/chicken.obj" -o "$work/c$n.msq" \
+        -y --kg 0.2 --profile "$p")
+      rm -f "$work/c$n.pc2"
+      dec[n]=$(peak "$build/tools/meshseq" decode -i "$work/c$n.msq" -o "$work/c$n.pc2")
+    done
+    rows+=$(awk -v p="$p" -v a="${enc[400]}" -v b="${enc[100]}" -v c="${dec[400]}" -v d="${dec[100]}" 'BEGIN {
+      printf "| encode, %s profile | %d KB | %d KB | %.3f |\n| decode, %s profile | %d KB | %d KB | %.3f |\n",
+        p, a, b, a / b, p, c, d, c / d }')$'\n'
+  done
+  rm -rf "$work"
+  section memory <<EOF
+Command (in bench/regenerate.sh): \`/usr/bin/time -f %M meshseq encode -i chicken.pc2 --mesh chicken.obj -o c.msq
+--kg 0.2 --profile P\`, then \`meshseq decode -i c.msq -o c.pc2\`; the 100-frame input is the first 100
+frames of chicken.pc2 (its header's frame count rewritten). GOF 32.
+
+$(run_line)
+
+| | 400 frames | 100 frames | ratio |
+| --- | ---: | ---: | ---: |
+$rows
+EOF
+fi
+
+if wanted wasm; then
+  scripts/build_wasm.sh >/dev/null
+  rm -rf "$build/web-bench"
+  engines=$(web/bench/run.sh 9)
+  native="| sequence | native on one core, M vertices/s |"$'\n'"| --- | ---: |"
+  for msq in "$build"/web-bench/*.msq; do
+    mv=$(taskset -c 0 "$build/web/msq_decode_bench" "$msq" 9 |
+      python3 -c 'import json, sys; print("%.2f" % json.load(sys.stdin)["mvertices_per_second"])')
+    native+=$'\n'"| $(basename "$msq" .msq) | $mv |"
+  done
+  section wasm <<EOF
+Command:
+
+    scripts/build.sh && scripts/build_wasm.sh && rm -rf build/web-bench && web/bench/run.sh 9
+    taskset -c 0 build/web/msq_decode_bench build/web-bench/NAME.msq 9    # native, one core
+
+$(run_line) Node $(node --version); $(chromium --version 2>/dev/null | head -1).
+
+$engines
+
+$native
+EOF
+fi
+
+if wanted connectivity; then
+  tables=$("$build/bench/bench_connectivity" --data "$data" --table-only)
+  section connectivity <<EOF
+Command:
+
+    build/bench/bench_connectivity --data ../shared/data --table-only
+
+$(run_line)
+
+$tables
+EOF
+fi
+
+# These write their own sections (their markers) and result files.
+if wanted rate; then nice bench/rate_control.sh sweep --md "$doc" --no-build; fi
+if wanted uniform; then nice bench/rate_control.sh uniform --md "$doc" --no-build; fi
+if wanted rd; then nice scripts/rd_benchmark.sh --no-build; fi
+echo "regenerate: $doc at commit $commit; the hand-written notes under each table quote numbers: check them"
