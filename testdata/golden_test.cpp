@@ -12,7 +12,6 @@
 #include <bit>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -44,15 +43,15 @@ fs::path testdata_dir() { return MESHSEQ_TESTDATA_DIR; }
 std::vector<Golden> find_goldens() {
   std::vector<Golden> found;
   std::error_code ec;
-  const std::regex version_folder("v([0-9]+)");
   for (const auto& folder : fs::directory_iterator(testdata_dir(), ec)) {
-    std::smatch m;
     const std::string name = folder.path().filename().string();
-    if (!folder.is_directory() || !std::regex_match(name, m, version_folder)) continue;
+    const bool version_folder = name.size() > 1 && name.size() < 7 && name[0] == 'v' &&
+                                std::all_of(name.begin() + 1, name.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (!folder.is_directory() || !version_folder) continue;
     for (const auto& file : fs::directory_iterator(folder.path(), ec)) {
       if (file.path().extension() != ".msq") continue;
       Golden g;
-      g.version = static_cast<unsigned>(std::stoul(m[1].str()));
+      g.version = static_cast<unsigned>(std::stoul(name.substr(1)));
       g.msq = file.path();
       const fs::path stem = file.path().parent_path() / file.path().stem();
       if (fs::exists(stem.string() + ".expected.pc2")) g.positions = stem.string() + ".expected.pc2";
