@@ -53,12 +53,17 @@ set(_web_env
 add_test(NAME web_prepare COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh prepare)
 add_test(NAME web_wasm_decoder COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh node)
 add_test(NAME web_browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh browser)
-# three.js playing meshseq's glTF basis files (no WASM, no web_data fixture).
+# The three.js loader (web/three): its player in Node, its example page in Chromium.
+add_test(NAME web_player COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh player)
+add_test(NAME web_loader COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh loader)
+# three.js playing meshseq's glTF basis files, and the Khronos validator on
+# them (no WASM, no web_data fixture).
 add_test(NAME web_gltf_playback COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh gltf)
 add_test(NAME web_gltf_validator COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/run.sh validate)
+set(_web_tests web_wasm_decoder web_browser web_player web_loader)
 set_tests_properties(web_prepare PROPERTIES FIXTURES_SETUP web_data)
-set_tests_properties(web_wasm_decoder web_browser PROPERTIES FIXTURES_REQUIRED web_data)
-set_tests_properties(web_prepare web_wasm_decoder web_browser web_gltf_playback web_gltf_validator PROPERTIES
+set_tests_properties(${_web_tests} PROPERTIES FIXTURES_REQUIRED web_data)
+set_tests_properties(web_prepare ${_web_tests} web_gltf_playback web_gltf_validator PROPERTIES
   ENVIRONMENT "${_web_env}" SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The browser tests and the throughput figures want a quiet machine.
-set_tests_properties(web_browser web_gltf_playback PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(web_browser web_loader web_gltf_playback PROPERTIES RUN_SERIAL TRUE)
