@@ -8,17 +8,28 @@
 #   run.sh browser   the viewer in headless Chromium (playwright-core)
 #   run.sh player    the three.js loader's player (three/MSQPlayer.js) in Node
 #   run.sh loader    the three.js loader's example page in headless Chromium
+#   run.sh gltf      meshseq's glTF basis files played by three.js in headless
+#                    Chromium against meshseq's evaluation (no WASM needed)
+#   run.sh validate  the Khronos glTF validator on those files (no WASM needed)
 set -euo pipefail
 web=$(cd "$(dirname "$0")/.." && pwd)
-step=${1:?usage: run.sh prepare|node|browser|player|loader}
+step=${1:?usage: run.sh prepare|node|browser|player|loader|gltf|validate}
 skip() {
   echo "SKIPPED: $*"
   exit 77
 }
+need_browser() {
+  [ -d "$web/node_modules/three" ] && [ -d "$web/node_modules/playwright-core" ] ||
+    skip "three / playwright-core are not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
+  chromium=${MESHSEQ_CHROMIUM:-/usr/bin/chromium}
+  [ -x "$chromium" ] || skip "chromium not found at $chromium (apt-get install chromium; scripts/deps.sh installs it)"
+}
 [ -x "${MESHSEQ_BINARY:-}" ] || skip "the meshseq binary is not built (${MESHSEQ_BINARY:-MESHSEQ_BINARY unset})"
 command -v node >/dev/null || skip "node not found (apt-get install nodejs; scripts/deps.sh installs it)"
-[ -f "$web/dist/msq_wasm.wasm" ] || skip "the WASM decoder is not built (web/dist/msq_wasm.wasm): \
+if [ "$step" != gltf ] && [ "$step" != validate ]; then
+  [ -f "$web/dist/msq_wasm.wasm" ] || skip "the WASM decoder is not built (web/dist/msq_wasm.wasm): \
 install emscripten (scripts/deps.sh) and rebuild (scripts/build.sh or scripts/build_wasm.sh)"
+fi
 case $step in
   prepare) exec "$web/test/prepare.sh" ;;
   # Emscripten 3.1.6's glue under Node 20 wants --no-experimental-fetch; our
@@ -29,11 +40,17 @@ case $step in
     exec node --no-experimental-fetch --test "$web/test/player.test.mjs"
     ;;
   browser | loader)
-    [ -d "$web/node_modules/three" ] && [ -d "$web/node_modules/playwright-core" ] ||
-      skip "three / playwright-core are not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
-    chromium=${MESHSEQ_CHROMIUM:-/usr/bin/chromium}
-    [ -x "$chromium" ] || skip "chromium not found at $chromium (apt-get install chromium; scripts/deps.sh installs it)"
+    need_browser
     exec node --test "$web/test/$step.test.mjs"
+    ;;
+  gltf)
+    need_browser
+    exec node --test "$web/test/gltf_playback.test.mjs"
+    ;;
+  validate)
+    [ -d "$web/node_modules/gltf-validator" ] ||
+      skip "gltf-validator is not installed in web/node_modules (scripts/deps.sh runs npm ci in web/)"
+    exec node --test "$web/test/gltf_validator.test.mjs"
     ;;
   *) echo "run.sh: unknown step $step" >&2; exit 2 ;;
 esac
