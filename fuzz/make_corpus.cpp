@@ -115,14 +115,14 @@ std::vector<std::pair<char, std::vector<uint8_t>>> chunks(std::span<const uint8_
 // entropy mode 0 inputs (entropy_target.cpp, gof_payload()) for every GOF
 // chunk of a file.
 void entropy_seeds(const std::string& name, std::span<const uint8_t> file) {
-  auto d = must(codec::Decoder::open(std::make_unique<MemoryByteSource>(file, name)), "open");
-  const codec::FileHeader& h = d->header();
-  const Connectivity& c = *d->connectivity();
+  auto d = must(Decoder::open(file, {}, name), "open");
+  const codec::FileHeader& h = d.impl().file_header();
+  const Connectivity& c = *d.connectivity();
   if (h.vertex_count > 48 || c.triangles.size() > 63 || h.levels > 4) die(name + ": too big for entropy seeds");
   const uint32_t gof =
       h.gof_size < h.frame_count ? h.gof_size : ((h.gof_size + (1u << h.levels) - 1) >> h.levels) << h.levels;
   if ((gof >> h.levels) > 4 || h.frame_count > 8 * gof) die(name + ": GOF layout not expressible");
-  const codec::CodingGraph& graph = d->coding_graph();
+  const codec::CodingGraph& graph = d.impl().coding_graph();
   std::vector<uint8_t> labels;
   uint32_t g = 0;
   for (const auto& [type, payload] : chunks(file)) {
@@ -136,7 +136,7 @@ void entropy_seeds(const std::string& name, std::span<const uint8_t> file) {
     in.push_back(static_cast<uint8_t>((h.frame_count - 1) >> 8));
     in.push_back(static_cast<uint8_t>(h.clusters - 1));
     const bool give_labels = !labels.empty();
-    in.push_back(static_cast<uint8_t>((h.profile == codec::Profile::kPaper ? 1 : 0) | (h.compensation ? 2 : 0) |
+    in.push_back(static_cast<uint8_t>((h.profile == Profile::kPaper ? 1 : 0) | (h.compensation ? 2 : 0) |
                                       (h.lookahead_reference << 2) | (h.cubic ? 8 : 0) | (give_labels ? 16 : 0) |
                                       (g > 0 ? 32 : 0)));
     in.push_back(static_cast<uint8_t>(g));
@@ -148,7 +148,7 @@ void entropy_seeds(const std::string& name, std::span<const uint8_t> file) {
     if (give_labels) in.insert(in.end(), labels.begin(), labels.end());
     if (g > 0) {
       std::vector<float> frame0(size_t{h.vertex_count} * 3);
-      must(d->read_frame(g * h.gof_size, frame0), "frame 0");
+      must(d.read_frame(g * h.gof_size, frame0), "frame 0");
       const auto* p = reinterpret_cast<const uint8_t*>(frame0.data());
       in.insert(in.end(), p, p + frame0.size() * 4);
     }
@@ -178,7 +178,7 @@ void msq_seeds() {
     o.levels = 2;
   });
   add("paper", wave(4, 3, 9), [](codec::EncoderOptions& o) {
-    o.profile = codec::Profile::kPaper;
+    o.profile = Profile::kPaper;
     o.gof = 4;
     o.levels = 2;
   });
@@ -188,7 +188,7 @@ void msq_seeds() {
     o.clusters = 3;
   });
   add("paper-clusters-first", wave(4, 3, 9), [](codec::EncoderOptions& o) {
-    o.profile = codec::Profile::kPaper;
+    o.profile = Profile::kPaper;
     o.gof = 2;
     o.levels = 1;
     o.clusters = 4;
@@ -211,7 +211,7 @@ void msq_seeds() {
   add("index-delta", wave(3, 3, 5), [](codec::EncoderOptions& o) {
     o.gof = 4;
     o.levels = 2;
-    o.connectivity.method = connectivity::Method::kIndexDelta;
+    o.connectivity_method = connectivity::Method::kIndexDelta;
   });
   add("bpvf", wave(4, 3, 12), [](codec::EncoderOptions& o) {
     o.gof = 4;
@@ -219,7 +219,7 @@ void msq_seeds() {
     o.target_bpvf = 40.0;
   });
   add("kg-paper", wave(4, 3, 12), [](codec::EncoderOptions& o) {
-    o.profile = codec::Profile::kPaper;
+    o.profile = Profile::kPaper;
     o.gof = 4;
     o.levels = 2;
     o.target_kg = 1.0;

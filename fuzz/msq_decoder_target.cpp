@@ -1,20 +1,21 @@
-// Fuzz target: the .msq decoder as a whole (codec::Decoder).
+// Fuzz target: the .msq decoder as a whole (the public Decoder).
 #include <cmath>
 #include <memory>
 
 #include "fuzz_common.h"
 #include "fuzz_targets.h"
 #include "meshseq/codec/container.h"
-#include "meshseq/codec/decoder.h"
 #include "meshseq/core/crc32.h"
+#include "meshseq/core/sequence.h"
+#include "meshseq/meshseq.h"
 
 namespace meshseq::fuzz {
 namespace {
 
 // The documented limits scaled down, so that -malloc_limit_mb (scripts/fuzz.sh)
 // catches any allocation that is not bounded by them or by the input size.
-codec::DecoderLimits fuzz_limits() {
-  codec::DecoderLimits l;
+DecodeOptions fuzz_limits() {
+  DecodeOptions l;
   l.max_vertices = 1u << 12;
   l.max_frames = 1u << 16;
   l.max_gof_bytes = uint64_t{16} << 20;
@@ -46,11 +47,11 @@ using Frames = std::vector<std::vector<float>>;
 // Opens the bytes and decodes frames in `order`; a frame that fails stays
 // empty. Checks what the decoder promises about what it returns.
 StatusOr<Frames> decode(std::span<const uint8_t> bytes, const std::vector<uint32_t>* order) {
-  auto opened = codec::Decoder::open(std::make_unique<MemoryByteSource>(bytes, "fuzz.msq"), fuzz_limits());
+  auto opened = Decoder::open(bytes, fuzz_limits(), "fuzz.msq");
   if (!opened.ok()) return opened.status();
-  codec::Decoder& d = **opened;
+  Decoder& d = *opened;
   const SequenceInfo& info = d.info();
-  const codec::FileHeader& h = d.header();
+  const Header& h = d.header();
   FUZZ_CHECK(info.frame_count == h.frame_count && info.vertex_count == h.vertex_count, "info differs from the header");
   FUZZ_CHECK(info.frame_count >= 1 && info.vertex_count >= 1, "empty sequence accepted");
   FUZZ_CHECK(info.vertex_count <= fuzz_limits().max_vertices, "vertex limit not enforced");
@@ -61,7 +62,7 @@ StatusOr<Frames> decode(std::span<const uint8_t> bytes, const std::vector<uint32
 
   auto report = d.report();
   if (report.ok()) {
-    FUZZ_CHECK(report->gofs.size() == d.gof_count(), "report lists {} GOFs of {}", report->gofs.size(), d.gof_count());
+    FUZZ_CHECK(report->gofs.size() == h.gof_count, "report lists {} GOFs of {}", report->gofs.size(), h.gof_count);
     for (const auto& g : report->gofs) {
       for (float s : g.steps.lf) FUZZ_CHECK(std::isfinite(s) && s > 0, "LF step {}", s);
       FUZZ_CHECK(g.steps.hf.size() == h.levels, "HF steps of {} levels", g.steps.hf.size());

@@ -64,7 +64,7 @@ Case make_case(Bytes& in) {
   o.compensation = !(flags & 4);
   if (flags & 8) o.lookahead = in.flag() ? LookaheadReference::kFirstFrame : LookaheadReference::kLastFrame;
   if (flags & 16) o.cubic = in.flag();
-  if (flags & 32) o.two_pass = in.flag();
+  if (flags & 32) o.rate_plan = in.flag() ? RatePlan::kSequence : RatePlan::kGof;
   const uint8_t rate = in.u8();
   if (rate % 4 == 1) {
     o.target_bpvf = 0.05 * std::exp2((rate >> 2) % 11);  // 0.05 .. 51.2
@@ -93,7 +93,7 @@ Case make_case(Bytes& in) {
 // prediction and (9 + 9 + 1 + 1) / 16 for the four-tap one. The coarsest
 // frames are LF values (of this GOF, or frame 0 from the previous GOF's
 // look-ahead).
-std::array<double, 3> error_bound(const FileHeader& h, const FileReport::Gof& gof, const FileReport::Gof* previous) {
+std::array<double, 3> error_bound(const FileHeader& h, const GofReport& gof, const GofReport* previous) {
   const double c = h.profile == Profile::kPaper ? 0.5 : 1.0;
   const double gain = h.cubic ? 1.25 : 1.0;
   std::array<double, 3> bound{};
@@ -114,13 +114,12 @@ void describe(const Case& c) {
   const EncoderOptions& o = c.options;
   std::fprintf(stderr,
                "case: %u vertices, %u frames, %zu faces; profile %s, gof %u, levels %u, clusters %d, "
-               "compensation %d, lookahead %d, cubic %d, two_pass %d, bpvf %g, kg %g, quality %g\n",
+               "compensation %d, lookahead %d, cubic %d, rate plan %d, bpvf %g, kg %g, quality %g\n",
                s.info.vertex_count, s.info.frame_count, s.connectivity.triangles.size(),
                o.profile == Profile::kPaper ? "paper" : "default", o.gof, o.levels,
                o.clusters ? static_cast<int>(*o.clusters) : -1, o.compensation,
                o.lookahead ? static_cast<int>(*o.lookahead) : -1, o.cubic ? static_cast<int>(*o.cubic) : -1,
-               o.two_pass ? static_cast<int>(*o.two_pass) : -1, o.target_bpvf.value_or(-1), o.target_kg.value_or(-1),
-               o.quality);
+               static_cast<int>(o.rate_plan), o.target_bpvf.value_or(-1), o.target_kg.value_or(-1), o.quality);
   float lo = INFINITY, hi = -INFINITY;
   for (float x : s.positions) lo = std::min(lo, x), hi = std::max(hi, x);
   std::fprintf(stderr, "      coordinates in [%g, %g]\n", lo, hi);
@@ -141,7 +140,7 @@ int roundtrip(const uint8_t* data, size_t size) {
   const Case c = make_case(in);
   const Sequence& s = c.sequence;
   describe(c);
-  FUZZ_CHECK(validate_options(c.options).ok(), "the target made invalid options");
+  FUZZ_CHECK(validate(c.options).ok(), "the target made invalid options");
 
   std::vector<uint8_t> bytes, again;
   MemorySink recon;
@@ -156,16 +155,16 @@ int roundtrip(const uint8_t* data, size_t size) {
     FUZZ_CHECK(r.ok() && again == bytes, "encoding is not deterministic");
   }
 
-  auto opened = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "roundtrip.msq"));
+  auto opened = Decoder::open(bytes, {}, "roundtrip.msq");
   FUZZ_CHECK(opened.ok(), "the encoder's output does not open: {}", opened.status().message());
-  Decoder& d = **opened;
+  Decoder& d = *opened;
   FUZZ_CHECK(d.info().frame_count == s.info.frame_count && d.info().vertex_count == s.info.vertex_count,
              "decoded sequence has other dimensions");
   FUZZ_CHECK(same_faces(*d.connectivity(), s.connectivity), "decoded faces differ");
   auto report = d.report();
   FUZZ_CHECK(report.ok(), "report failed: {}", report.status().message());
 
-  const FileHeader& h = d.header();
+  const FileHeader& h = d.impl().file_header();
   const size_t stride = s.info.floats_per_frame();
   FUZZ_CHECK(recon.frames.size() == s.positions.size(), "reconstruction of {} floats", recon.frames.size());
   std::vector<float> xyz(stride);

@@ -32,7 +32,7 @@ exports+=,_msq_clusters,_msq_profile,_msq_compensation,_msq_bbox_diagonal,_msq_f
 exports+=,_msq_decode_gof,_msq_gof_frames
 
 mkdir -p "$out"
-inputs=("$lib" web/wasm/msq_wasm.cpp scripts/build_wasm.sh)
+inputs=("$lib" web/wasm/msq_wasm.cpp include/meshseq/meshseq.h scripts/build_wasm.sh)
 stale=0
 for f in "${inputs[@]}"; do
   [ "$out/msq_wasm.wasm" -nt "$f" ] || stale=1
@@ -42,7 +42,7 @@ if [ "$stale" = 1 ]; then
   # Same floating-point rules as the native build: IEEE float, no contraction.
   em++ -std=c++20 -O3 -DNDEBUG -ffp-contract=off -fno-fast-math \
     -Wall -Wextra -Wpedantic \
-    -Isrc -I"$build/fmt-include" -DFMT_HEADER_ONLY=1 \
+    -Iinclude -Isrc -I"$build/fmt-include" -DFMT_HEADER_ONLY=1 \
     web/wasm/msq_wasm.cpp "$lib" -o "$out/msq_wasm.js" \
     -sMODULARIZE=1 -sEXPORT_ES6=1 -sEXPORT_NAME=createMsqWasm \
     -sENVIRONMENT=web,worker -sFILESYSTEM=0 \

@@ -3,9 +3,9 @@
 #include <cstdio>
 
 #include "cli.h"
-#include "meshseq/codec/decoder.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/formats.h"
+#include "meshseq/meshseq.h"
 
 namespace meshseq::cli {
 namespace {
@@ -18,9 +18,9 @@ struct DecodeArgs {
 int run_decode(const DecodeArgs& a) {
   if (Status s = check_output_path(a.output, a.overwrite); !s.ok()) return report(s);
   const auto start = std::chrono::steady_clock::now();
-  auto decoder = codec::Decoder::open_file(a.input);
+  auto decoder = Decoder::open_file(a.input);
   if (!decoder.ok()) return report(decoder.status());
-  codec::Decoder& d = **decoder;
+  Decoder& d = *decoder;
   io::SinkOptions so;
   so.overwrite = a.overwrite;
   auto sink = io::open_sink(a.output, d.info(), d.connectivity(), so);

@@ -6,9 +6,8 @@
 #include <filesystem>
 
 #include "cli.h"
-#include "meshseq/codec/decoder.h"
-#include "meshseq/codec/encoder.h"
 #include "meshseq/io/formats.h"
+#include "meshseq/meshseq.h"
 #include "meshseq/metrics/metrics.h"
 #include "meshseq/sample/sample.h"
 #include "report.h"
@@ -18,7 +17,7 @@ namespace {
 
 struct DemoArgs {
   std::string dir = "meshseq-demo";
-  codec::EncoderOptions options;
+  EncodeOptions options;
 };
 
 int run_demo(const DemoArgs& a) {
@@ -40,19 +39,19 @@ int run_demo(const DemoArgs& a) {
     if (!sink.ok()) return report(sink.status());
     if (Status st = copy_frames(*src, **sink); !st.ok()) return report(st);
   }
-  auto enc = codec::encode_file(*src, compressed, true, a.options);
+  auto enc = encode_file(*src, a.options, compressed, true);
   if (!enc.ok()) return report(enc.status());
   print_encode_summary(compressed, *enc);
 
   const auto start = std::chrono::steady_clock::now();
-  auto decoder = codec::Decoder::open_file(compressed);
+  auto decoder = Decoder::open_file(compressed);
   if (!decoder.ok()) return report(decoder.status());
   {
     io::SinkOptions so;
     so.overwrite = true;
-    auto sink = io::open_sink(decoded, (*decoder)->info(), (*decoder)->connectivity(), so);
+    auto sink = io::open_sink(decoded, decoder->info(), decoder->connectivity(), so);
     if (!sink.ok()) return report(sink.status());
-    if (Status st = copy_frames(**decoder, **sink); !st.ok()) return report(st);
+    if (Status st = copy_frames(*decoder, **sink); !st.ok()) return report(st);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("%s: decoded in %.3f s\n", decoded.c_str(), seconds);

@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli.h"
-#include "meshseq/codec/encoder.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/formats.h"
+#include "meshseq/meshseq.h"
 #include "report.h"
 
 namespace meshseq::cli {
@@ -16,7 +16,7 @@ namespace {
 
 struct EncodeArgs {
   std::string input, mesh, output, report_path, rate_plan;
-  codec::EncoderOptions options;
+  EncodeOptions options;
   bool overwrite = false, verbose = false, no_compensation = false, drop_vertex_order = false;
 };
 
@@ -28,11 +28,11 @@ int run_encode(const EncodeArgs& a) {
   if (!a.report_path.empty()) {
     if (Status s = check_output_path(a.report_path, a.overwrite); !s.ok()) return report(s);
   }
-  codec::EncoderOptions options = a.options;
+  EncodeOptions options = a.options;
   options.compensation = !a.no_compensation;
-  options.connectivity.keep_vertex_order = !a.drop_vertex_order;
-  if (!a.rate_plan.empty()) options.two_pass = a.rate_plan == "sequence";
-  if (Status s = codec::validate_options(options); !s.ok()) return usage_error(s.message());
+  options.keep_vertex_order = !a.drop_vertex_order;
+  if (!a.rate_plan.empty()) options.rate_plan = a.rate_plan == "sequence" ? RatePlan::kSequence : RatePlan::kGof;
+  if (Status s = validate(options); !s.ok()) return usage_error(s.message());
   io::SourceOptions so;
   so.mesh_path = a.mesh;
   auto source = io::open_source(a.input, so);
@@ -46,7 +46,7 @@ int run_encode(const EncodeArgs& a) {
                    100.0 * done / total, terminal && done < total ? "" : "\n");
     };
   }
-  auto result = codec::encode_file(**source, a.output, a.overwrite, options);
+  auto result = encode_file(**source, options, a.output, a.overwrite);
   if (!result.ok()) return report(result.status());
   print_encode_summary(a.output, *result);
   if (!a.report_path.empty()) {
@@ -81,8 +81,7 @@ void add_encode(CLI::App& app, Action& action) {
                   "Displacement clusters per frame (1..64; default 4 with --profile paper, else 1)");
   cmd->add_flag("--no-compensation", a->no_compensation,
                 "Code without geometry compensation (the paper's reference [8])");
-  const std::map<std::string, codec::Profile> profiles{{"default", codec::Profile::kDefault},
-                                                       {"paper", codec::Profile::kPaper}};
+  const std::map<std::string, Profile> profiles{{"default", Profile::kDefault}, {"paper", Profile::kPaper}};
   cmd->add_option("--profile", a->options.profile, "default (the best coder) or paper (exactly the paper's coder)")
       ->transform(CLI::CheckedTransformer(profiles, CLI::ignore_case));
   cmd->add_option("--rate-plan", a->rate_plan,

@@ -3,7 +3,7 @@
 #include <limits>
 
 #include "io_cli.h"
-#include "meshseq/codec/decoder.h"
+#include "meshseq/meshseq.h"
 #include "report.h"
 
 namespace meshseq::cli {
@@ -18,20 +18,20 @@ struct InfoArgs {
 
 // .msq files: what the container holds (parameters, bits per part, steps).
 int info_msq(const InfoArgs& a) {
-  auto decoder = codec::Decoder::open_file(a.input);
+  auto decoder = Decoder::open_file(a.input);
   if (!decoder.ok()) return report(decoder.status());
-  auto r = (*decoder)->report();
+  auto r = decoder->report();
   if (!r.ok()) return report(r.status());
-  auto table = subband_table(*r);
-  if (!table.ok()) return report(std::move(table).take_status().context(a.input));
+  const Header& h = decoder->header();
+  const SubbandTable table = subband_table(*r, h.levels, true);
   if (a.json) {
-    nlohmann::json j = msq_report_json(*r);
+    nlohmann::json j = msq_report_json(h, decoder->bytes(), *r);
     j["file"] = a.input;
-    add_subbands_json(*table, j);
+    add_subbands_json(table, j);
     std::printf("%s\n", j.dump().c_str());
   } else {
-    print_msq_report(a.input, *r);
-    print_subband_table(*table);
+    print_msq_report(a.input, h, decoder->bytes(), *r);
+    print_subband_table(table);
   }
   return kExitOk;
 }

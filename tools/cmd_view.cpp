@@ -15,8 +15,8 @@
 #include <filesystem>
 
 #include "cli.h"
-#include "meshseq/codec/decoder.h"
 #include "meshseq/io/formats.h"
+#include "meshseq/meshseq.h"
 #include "static_server.h"
 
 #ifndef MESHSEQ_SOURCE_WEB_DIR
@@ -133,13 +133,13 @@ int run_view(const ViewArgs& a) {
   }
   // Open both now, so a damaged or mismatched file fails here with one line
   // rather than in the browser.
-  auto decoder = codec::Decoder::open_file(a.input);
+  auto decoder = Decoder::open_file(a.input);
   if (!decoder.ok()) return report(decoder.status());
   if (!a.reference.empty()) {
     auto ref = io::open_source(a.reference);
     if (!ref.ok()) return report(ref.status());
     const SequenceInfo& r = (*ref)->info();
-    const SequenceInfo& d = (*decoder)->info();
+    const SequenceInfo& d = decoder->info();
     if (r.frame_count != d.frame_count || r.vertex_count != d.vertex_count) {
       return report(InvalidArgument("{} has {} frames of {} vertices but {} has {} of {}", a.reference, r.frame_count,
                                     r.vertex_count, a.input, d.frame_count, d.vertex_count));

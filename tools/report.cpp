@@ -8,16 +8,16 @@
 
 namespace meshseq::cli {
 
-const char* profile_name(codec::Profile p) { return p == codec::Profile::kPaper ? "paper" : "default"; }
+const char* profile_name(Profile p) { return p == Profile::kPaper ? "paper" : "default"; }
 
-void print_encode_summary(const std::string& output, const codec::EncodeResult& r) {
+void print_encode_summary(const std::string& output, const EncodeResult& r) {
   const double raw = 12.0 * r.header.vertex_count * r.header.frame_count;
   std::printf("%s: %llu bytes, %.3f bpvf, %.1fx smaller than float32, %.2f s, KG error %.4f %%\n", output.c_str(),
-              static_cast<unsigned long long>(r.bytes), r.bpvf(), raw / static_cast<double>(r.bytes), r.seconds,
+              static_cast<unsigned long long>(r.bytes), r.bpvf, raw / static_cast<double>(r.bytes), r.seconds,
               r.error.kg_error_percent);
 }
 
-nlohmann::json bits_json(const codec::PartBits& b) {
+nlohmann::json bits_json(const PartBits& b) {
   nlohmann::json j;
   j["header"] = b.header;
   j["connectivity"] = b.connectivity;
@@ -33,19 +33,19 @@ nlohmann::json bits_json(const codec::PartBits& b) {
   return j;
 }
 
-nlohmann::json encode_report_json(const codec::EncodeResult& r, const codec::EncoderOptions& o) {
+nlohmann::json encode_report_json(const EncodeResult& r, const EncodeOptions& o) {
   nlohmann::json j;
   j["frames"] = r.header.frame_count;
   j["vertices"] = r.header.vertex_count;
   j["faces"] = r.header.face_count;
   j["bytes"] = r.bytes;
-  j["bpvf"] = r.bpvf();
+  j["bpvf"] = r.bpvf;
   j["kg_error_percent"] = r.error.kg_error_percent;
   j["max_abs_error"] = r.error.max_abs_error;
   j["rmse"] = r.error.rmse;
   j["psnr_db"] = r.error.psnr_db;
   j["encode_seconds"] = r.seconds;
-  j["bits"] = bits_json(r.bits);
+  j["bits"] = bits_json(r.report.parts);
   j["profile"] = profile_name(o.profile);
   j["gof"] = r.header.gof_size;
   j["levels"] = r.header.levels;
@@ -56,20 +56,19 @@ nlohmann::json encode_report_json(const codec::EncodeResult& r, const codec::Enc
   if (o.target_kg) j["target_kg_percent"] = *o.target_kg;
   j["quality"] = o.quality;
   j["attempts"] = r.attempts;
-  add_subbands_json(subband_table(r), j);
+  add_subbands_json(subband_table(r.report, r.header.levels, false), j);
   return j;
 }
 
-nlohmann::json msq_report_json(const codec::FileReport& r) {
-  const codec::FileHeader& h = r.header;
+nlohmann::json msq_report_json(const Header& h, uint64_t bytes, const BitReport& r) {
   nlohmann::json j;
   j["format"] = "msq";
-  j["version"] = r.version;
+  j["version"] = h.format_version;
   j["frames"] = h.frame_count;
   j["vertices"] = h.vertex_count;
   j["faces"] = h.face_count;
-  j["bytes"] = r.bytes;
-  j["bpvf"] = 8.0 * static_cast<double>(r.bytes) / (static_cast<double>(h.vertex_count) * h.frame_count);
+  j["bytes"] = bytes;
+  j["bpvf"] = 8.0 * static_cast<double>(bytes) / (static_cast<double>(h.vertex_count) * h.frame_count);
   j["raw_bytes"] = 12ull * h.vertex_count * h.frame_count;
   j["frame_rate"] = h.frame_rate;
   j["profile"] = profile_name(h.profile);
@@ -77,7 +76,7 @@ nlohmann::json msq_report_json(const codec::FileReport& r) {
   j["levels"] = h.levels;
   j["clusters"] = h.clusters;
   j["compensation"] = h.compensation;
-  j["bits"] = bits_json(r.bits);
+  j["bits"] = bits_json(r.parts);
   nlohmann::json gofs = nlohmann::json::array();
   for (const auto& g : r.gofs) {
     nlohmann::json x;
@@ -92,28 +91,28 @@ nlohmann::json msq_report_json(const codec::FileReport& r) {
   return j;
 }
 
-void print_msq_report(const std::string& path, const codec::FileReport& r) {
-  const codec::FileHeader& h = r.header;
+void print_msq_report(const std::string& path, const Header& h, uint64_t bytes, const BitReport& r) {
   const double vf = static_cast<double>(h.vertex_count) * h.frame_count;
-  std::printf("%s: meshseq file, format version %u\n", path.c_str(), r.version);
+  std::printf("%s: meshseq file, format version %u\n", path.c_str(), h.format_version);
   std::printf("  frames %u, vertices %u, faces %u", h.frame_count, h.vertex_count, h.face_count);
   if (h.frame_rate > 0) std::printf(", %.3g fps", h.frame_rate);
-  std::printf("\n  %llu bytes, %.3f bpvf (raw float32: %llu bytes)\n", static_cast<unsigned long long>(r.bytes),
-              8.0 * static_cast<double>(r.bytes) / vf,
+  std::printf("\n  %llu bytes, %.3f bpvf (raw float32: %llu bytes)\n", static_cast<unsigned long long>(bytes),
+              8.0 * static_cast<double>(bytes) / vf,
               static_cast<unsigned long long>(12ull * h.vertex_count * h.frame_count));
   std::printf("  profile %s, GOF %u, %u levels, %s\n", profile_name(h.profile), h.gof_size, h.levels,
               h.compensation ? fmt::format("compensation with {} clusters", h.clusters).c_str() : "no compensation");
   auto line = [&](const char* name, uint64_t bits) {
     std::printf("  %-14s %12llu bits %8.4f bpvf %6.2f %%\n", name, static_cast<unsigned long long>(bits),
-                static_cast<double>(bits) / vf, 100.0 * static_cast<double>(bits) / static_cast<double>(8 * r.bytes));
+                static_cast<double>(bits) / vf, 100.0 * static_cast<double>(bits) / static_cast<double>(8 * bytes));
   };
-  line("header", r.bits.header);
-  line("connectivity", r.bits.connectivity);
-  line("permutation", r.bits.permutation);
-  line("compensation", r.bits.compensation);
-  line("LF", r.bits.lf);
-  for (size_t j = 0; j < r.bits.hf.size(); ++j) line(fmt::format("HF level {}", j + 1).c_str(), r.bits.hf[j]);
-  if (r.bits.model) line("model", r.bits.model);
+  const PartBits& b = r.parts;
+  line("header", b.header);
+  line("connectivity", b.connectivity);
+  line("permutation", b.permutation);
+  line("compensation", b.compensation);
+  line("LF", b.lf);
+  for (size_t j = 0; j < b.hf.size(); ++j) line(fmt::format("HF level {}", j + 1).c_str(), b.hf[j]);
+  if (b.model) line("model", b.model);
 }
 
 namespace {
@@ -121,55 +120,39 @@ namespace {
 std::string band_name(uint32_t level) { return level == 0 ? std::string("LF") : fmt::format("HF{}", level); }
 constexpr const char* kAxes[3] = {"x", "y", "z"};
 
-float step_of(const codec::GofSteps& s, uint32_t level, uint32_t axis) {
+float step_of(const GofSteps& s, uint32_t level, uint32_t axis) {
   return level == 0 ? s.lf[axis] : s.hf[level - 1][axis];
+}
+
+// Actual bits of GOF g's stream of `level` (0 = LF).
+uint64_t actual_bits(const GofReport& g, uint32_t level) {
+  return 8 * (level == 0 ? g.lf_bytes : g.hf_bytes[level - 1]);
 }
 
 }  // namespace
 
-SubbandTable subband_table(const codec::EncodeResult& r) {
+SubbandTable subband_table(const BitReport& r, uint32_t levels, bool from_file) {
   SubbandTable t;
-  t.levels = r.header.levels;
-  t.steps = r.gof_steps;
-  t.actual_bits = r.actual_bits;
-  t.model = r.subbands;
-  t.rate_fits = r.header.profile != codec::Profile::kPaper;
-  t.model_source =
-      t.model.empty() ? "none: one uniform step for every subband (--quality), no model" : "the encoder's allocation";
-  return t;
-}
-
-StatusOr<SubbandTable> subband_table(const codec::FileReport& r) {
-  SubbandTable t;
-  t.levels = r.header.levels;
-  for (const auto& g : r.gofs) {
-    t.steps.push_back(g.steps);
-    std::vector<uint64_t> bits{8 * g.lf_bytes};
-    for (uint64_t b : g.hf_bytes) bits.push_back(8 * b);
-    t.actual_bits.push_back(std::move(bits));
+  t.levels = levels;
+  t.report = &r;
+  if (from_file) {
+    t.model_source = r.model.empty() ? "not in the file (encode with --bpvf or --kg and --keep-model to keep it)"
+                                     : "the encoder's allocation (the file's 'M' chunk)";
+  } else {
+    t.model_source =
+        r.model.empty() ? "none: one uniform step for every subband (--quality), no model" : "the encoder's allocation";
   }
-  if (r.model.empty()) {
-    t.model_source = "not in the file (encode with --bpvf or --kg and --keep-model to keep it)";
-    return t;
-  }
-  auto model = codec::parse_model(r.model, static_cast<uint32_t>(r.gofs.size()), r.header.levels);
-  if (!model.ok()) return std::move(model).take_status();
-  t.model = std::move(*model);
-  for (codec::SubbandReport& s : t.model) {
-    s.step = step_of(t.steps[s.gof], s.level, s.axis);
-    t.rate_fits = t.rate_fits || s.rate_sigma > 0;
-  }
-  t.model_source = "the encoder's allocation (the file's 'M' chunk)";
   return t;
 }
 
 void add_subbands_json(const SubbandTable& t, nlohmann::json& j) {
   const size_t per_gof = 3 + 3 * size_t{t.levels};
-  const bool modelled = !t.model.empty();
+  const BitReport& r = *t.report;
+  const bool modelled = !r.model.empty();
   nlohmann::json subbands = nlohmann::json::array(), streams = nlohmann::json::array();
   double predicted_total = 0;
   uint64_t actual_total = 0;
-  for (size_t g = 0; g < t.steps.size(); ++g) {
+  for (size_t g = 0; g < r.gofs.size(); ++g) {
     for (uint32_t level = 0; level <= t.levels; ++level) {
       double predicted = 0;
       for (uint32_t axis = 0; axis < 3; ++axis) {
@@ -178,14 +161,14 @@ void add_subbands_json(const SubbandTable& t, nlohmann::json& j) {
         x["level"] = level;
         x["band"] = band_name(level);
         x["axis"] = kAxes[axis];
-        x["step"] = step_of(t.steps[g], level, axis);
+        x["step"] = step_of(r.gofs[g].steps, level, axis);
         const size_t b = g * per_gof + (level == 0 ? axis : 3 + 3 * (level - 1) + axis);
-        if (modelled && b < t.model.size()) {
-          const codec::SubbandReport& m = t.model[b];
+        if (modelled && b < r.model.size()) {
+          const SubbandReport& m = r.model[b];
           x["sigma"] = m.sigma;
           x["shape"] = m.shape;
-          x["rate_sigma"] = t.rate_fits ? nlohmann::json(m.rate_sigma) : nlohmann::json(nullptr);
-          x["rate_shape"] = t.rate_fits ? nlohmann::json(m.rate_shape) : nlohmann::json(nullptr);
+          x["rate_sigma"] = r.model_rate_fits ? nlohmann::json(m.rate_sigma) : nlohmann::json(nullptr);
+          x["rate_shape"] = r.model_rate_fits ? nlohmann::json(m.rate_shape) : nlohmann::json(nullptr);
           x["predicted_bits"] = m.predicted_bits;
           x["correction"] = m.correction;
           predicted += m.predicted_bits;
@@ -200,11 +183,11 @@ void add_subbands_json(const SubbandTable& t, nlohmann::json& j) {
       st["gof"] = g;
       st["level"] = level;
       st["band"] = band_name(level);
-      st["actual_bits"] = t.actual_bits[g][level];
+      st["actual_bits"] = actual_bits(r.gofs[g], level);
       st["predicted_bits"] = modelled ? nlohmann::json(predicted) : nlohmann::json(nullptr);
       streams.push_back(st);
       predicted_total += predicted;
-      actual_total += t.actual_bits[g][level];
+      actual_total += actual_bits(r.gofs[g], level);
     }
   }
   j["model"] = t.model_source;
@@ -216,38 +199,39 @@ void add_subbands_json(const SubbandTable& t, nlohmann::json& j) {
 
 void print_subband_table(const SubbandTable& t) {
   const size_t per_gof = 3 + 3 * size_t{t.levels};
-  const bool modelled = !t.model.empty();
+  const BitReport& r = *t.report;
+  const bool modelled = !r.model.empty();
   std::printf("  subbands, model: %s\n", t.model_source.c_str());
   std::printf("  (x y z of a band are coded in one stream: actual bits per stream, on its xyz line)\n");
   std::printf("  %4s %-4s %-4s %10s %10s %5s", "GOF", "band", "axis", "step", "sigma", "shape");
-  if (t.rate_fits) std::printf(" %10s %5s", "res.sigma", "shape");
+  if (r.model_rate_fits) std::printf(" %10s %5s", "res.sigma", "shape");
   std::printf(" %12s %12s %7s\n", "predicted", "actual", "act/pre");
   auto dash = [](int width) { std::printf(" %*s", width, "-"); };
   double predicted_total = 0;
   uint64_t actual_total = 0;
-  for (size_t g = 0; g < t.steps.size(); ++g) {
+  for (size_t g = 0; g < r.gofs.size(); ++g) {
     for (uint32_t level = 0; level <= t.levels; ++level) {
       double predicted = 0;
       for (uint32_t axis = 0; axis < 3; ++axis) {
         std::printf("  %4zu %-4s %-4s %10.4g", g, band_name(level).c_str(), kAxes[axis],
-                    static_cast<double>(step_of(t.steps[g], level, axis)));
+                    static_cast<double>(step_of(r.gofs[g].steps, level, axis)));
         const size_t b = g * per_gof + (level == 0 ? axis : 3 + 3 * (level - 1) + axis);
-        if (modelled && b < t.model.size()) {
-          const codec::SubbandReport& m = t.model[b];
+        if (modelled && b < r.model.size()) {
+          const SubbandReport& m = r.model[b];
           std::printf(" %10.4g %5.2f", m.sigma, m.shape);
-          if (t.rate_fits) std::printf(" %10.4g %5.2f", m.rate_sigma, m.rate_shape);
+          if (r.model_rate_fits) std::printf(" %10.4g %5.2f", m.rate_sigma, m.rate_shape);
           std::printf(" %12.0f\n", m.predicted_bits);
           predicted += m.predicted_bits;
         } else {
           dash(10), dash(5);
-          if (t.rate_fits) dash(10), dash(5);
+          if (r.model_rate_fits) dash(10), dash(5);
           dash(12);
           std::printf("\n");
         }
       }
-      const uint64_t actual = t.actual_bits[g][level];
+      const uint64_t actual = actual_bits(r.gofs[g], level);
       std::printf("  %4zu %-4s %-4s %10s %10s %5s", g, band_name(level).c_str(), "xyz", "", "", "");
-      if (t.rate_fits) std::printf(" %10s %5s", "", "");
+      if (r.model_rate_fits) std::printf(" %10s %5s", "", "");
       if (modelled) {
         std::printf(" %12.0f %12llu", predicted, static_cast<unsigned long long>(actual));
         if (predicted >= 1.0) {

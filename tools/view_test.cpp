@@ -13,8 +13,8 @@
 #include <filesystem>
 #include <thread>
 
-#include "meshseq/codec/encoder.h"
 #include "meshseq/io/formats.h"
+#include "meshseq/meshseq.h"
 #include "meshseq/sample/sample.h"
 #include "meshseq/testing/testing.h"
 #include "static_server.h"
@@ -135,7 +135,7 @@ Sample write_sample(const TempDir& dir) {
   auto sink = io::open_sink(out.glb, s.info, &s.connectivity);
   EXPECT_TRUE(sink.ok());
   EXPECT_TRUE(copy_frames(*src, **sink).ok());
-  EXPECT_TRUE(codec::encode_file(*src, out.msq, true, {}).ok());
+  EXPECT_TRUE(encode_file(*src, {}, out.msq, true).ok());
   return out;
 }
 

@@ -8,7 +8,8 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(meshseq_dec STATIC)
-target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/src)
+# include/: the public header (meshseq/meshseq.h), part of both libraries.
+target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
 # The compiled fmt: header-only fmt costs every file that formats about 3.5 s
 # of compilation (its implementation compiled again each time; 70 files, a
 # few minutes of CI). The WASM build's fmt::fmt is header-only

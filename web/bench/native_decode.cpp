@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <memory>
 
-#include "meshseq/codec/decoder.h"
 #include "meshseq/core/file.h"
+#include "meshseq/meshseq.h"
 
 int main(int argc, char** argv) {
   if (argc < 2) {
@@ -26,21 +26,21 @@ int main(int argc, char** argv) {
   uint32_t frames = 0, vertices = 0;
   for (int i = 0; i <= runs; ++i) {
     const auto start = std::chrono::steady_clock::now();
-    auto d = meshseq::codec::Decoder::open(std::make_unique<meshseq::MemoryByteSource>(*bytes, argv[1]));
+    auto d = meshseq::Decoder::open(*bytes, {}, argv[1]);
     if (!d.ok()) {
       std::fprintf(stderr, "msq_decode_bench: %s\n", d.status().message().c_str());
       return 1;
     }
-    for (uint32_t g = 0; g < (*d)->gof_count(); ++g) {
-      auto frames_of_gof = (*d)->decode_gof(g);
+    for (uint32_t g = 0; g < d->header().gof_count; ++g) {
+      auto frames_of_gof = d->decode_gof(g);
       if (!frames_of_gof.ok()) {
         std::fprintf(stderr, "msq_decode_bench: %s\n", frames_of_gof.status().message().c_str());
         return 1;
       }
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    frames = (*d)->header().frame_count;
-    vertices = (*d)->header().vertex_count;
+    frames = d->header().frame_count;
+    vertices = d->header().vertex_count;
     if (i > 0) best = std::min(best, s);  // run 0 warms up
     if (i == 0) cold = s;                 // what a fresh process pays: first touches of memory included
   }

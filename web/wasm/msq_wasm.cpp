@@ -12,20 +12,20 @@
 #include <cstdint>
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 
-#include "meshseq/codec/decoder.h"
-#include "meshseq/core/file.h"
+#include "meshseq/meshseq.h"
 
 namespace {
 
-using meshseq::codec::Decoder;
+using meshseq::Decoder;
 
 struct Handle {
   uint8_t* bytes = nullptr;  // owned (malloc'd by the caller)
   uint32_t size = 0;
-  std::unique_ptr<Decoder> decoder;
+  std::optional<Decoder> decoder;
   std::span<const float> gof;  // the frames of the GOF decoded last
   ~Handle() {
     decoder.reset();  // it reads `bytes` through its source: free them last
@@ -52,21 +52,19 @@ Handle* msq_open(uint8_t* bytes, uint32_t size, const char* name) {
   auto h = std::make_unique<Handle>();
   h->bytes = bytes;
   h->size = size;
-  auto source = std::make_unique<meshseq::MemoryByteSource>(std::span<const uint8_t>(bytes, size),
-                                                            name != nullptr ? name : "input.msq");
   // WASM memory is at most 4 GB (build_wasm.sh) and this build has no C++
   // exceptions, so an allocation that fails cannot become a Status: the
   // limits keep what a hostile header can ask for well inside it (the
   // native default allows a 4 GB GOF).
-  meshseq::codec::DecoderLimits limits;
+  meshseq::DecodeOptions limits;
   limits.max_gof_bytes = uint64_t{1} << 30;
   limits.max_vertices = 1u << 24;
-  auto decoder = Decoder::open(std::move(source), limits);
+  auto decoder = Decoder::open(std::span<const uint8_t>(bytes, size), limits, name != nullptr ? name : "input.msq");
   if (!decoder.ok()) {
     last_error() = decoder.status().message();
     return nullptr;
   }
-  h->decoder = std::move(*decoder);
+  h->decoder.emplace(std::move(*decoder));
   last_error().clear();
   return h.release();
 }
@@ -80,7 +78,7 @@ uint32_t msq_face_count(const Handle* h) { return h->decoder->header().face_coun
 double msq_frame_rate(const Handle* h) { return h->decoder->header().frame_rate; }
 double msq_start_time(const Handle* h) { return h->decoder->header().start_time; }
 uint32_t msq_gof_size(const Handle* h) { return h->decoder->header().gof_size; }
-uint32_t msq_gof_count(const Handle* h) { return h->decoder->gof_count(); }
+uint32_t msq_gof_count(const Handle* h) { return h->decoder->header().gof_count; }
 uint32_t msq_levels(const Handle* h) { return h->decoder->header().levels; }
 uint32_t msq_clusters(const Handle* h) { return h->decoder->header().clusters; }
 uint32_t msq_profile(const Handle* h) { return static_cast<uint32_t>(h->decoder->header().profile); }
@@ -89,16 +87,16 @@ float msq_bbox_diagonal(const Handle* h) { return h->decoder->header().bbox_diag
 
 // The triangles, 3 x face_count vertex indices (valid until msq_close).
 const uint32_t* msq_faces(const Handle* h) {
-  const auto& triangles = h->decoder->connectivity()->triangles;
+  const std::span<const meshseq::Triangle> faces = h->decoder->faces();
   static_assert(sizeof(meshseq::Triangle) == 3 * sizeof(uint32_t));
-  return triangles.empty() ? nullptr : triangles.front().data();
+  return faces.empty() ? nullptr : faces.front().data();
 }
 
 // Decodes GOF g (frames [g T, min((g + 1) T, F))) and returns its positions:
 // frames x vertices x 3 floats, valid until the next msq_decode_gof or
 // msq_close. nullptr on failure (g out of range, corrupt chunk).
 const float* msq_decode_gof(Handle* h, uint32_t g) {
-  if (g >= h->decoder->gof_count()) {
+  if (g >= h->decoder->header().gof_count) {
     last_error() = "GOF " + std::to_string(g) + " out of range";
     return nullptr;
   }

@@ -7,14 +7,20 @@ target_sources(meshseq_dec PRIVATE
   coding_graph.cpp
   spatial_coder.cpp
   container.cpp
+  model_chunk.cpp
   gof_coder.cpp
   decoder.cpp
 )
 # Encoder only.
 if(NOT MESHSEQ_DECODER_ONLY)
   target_sources(meshseq_lib PRIVATE
-    enc_clusters.cpp enc_rd_model.cpp enc_allocation.cpp enc_gof.cpp enc_rate_control.cpp encoder.cpp
-    model_chunk.cpp)
+    enc_clusters.cpp enc_rd_model.cpp enc_allocation.cpp enc_gof.cpp enc_rate_control.cpp encoder.cpp)
 endif()
 meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rd_model_test.cpp rate_control_test.cpp
   codec_real_data_test.cpp robustness_test.cpp spatial_coder_test.cpp model_report_test.cpp LIBS meshseq_lib)
+meshseq_add_test(api_test SOURCES api_test.cpp LIBS meshseq_lib)
+# The public header compiles alone: only include/ on the path, no fmt, no src/.
+if(MESHSEQ_BUILD_TESTS AND NOT MESHSEQ_DECODER_ONLY)
+  add_library(meshseq_public_header_check OBJECT public_header_check.cpp)
+  target_include_directories(meshseq_public_header_check PRIVATE ${CMAKE_SOURCE_DIR}/include)
+endif()

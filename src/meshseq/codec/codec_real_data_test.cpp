@@ -35,13 +35,13 @@ TEST_P(RealData, RoundTripsBitExactlyWithErrorFallingAsQualityRises) {
       CollectSink recon;
       auto r = encode_memory(**source, &bytes, o, &recon);
       ASSERT_TRUE(r.ok()) << r.status().message();
-      auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, name + ".msq"));
+      auto d = Decoder::open(bytes, {}, name + ".msq");
       ASSERT_TRUE(d.ok()) << d.status().message();
-      EXPECT_TRUE(same_faces(*(*d)->connectivity(), *(*source)->connectivity()));
-      const size_t stride = (*d)->info().floats_per_frame();
+      EXPECT_TRUE(same_faces(*d->connectivity(), *(*source)->connectivity()));
+      const size_t stride = d->info().floats_per_frame();
       std::vector<float> frame(stride);
-      for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-        ASSERT_TRUE((*d)->read_frame(k, frame).ok());
+      for (uint32_t k = 0; k < d->info().frame_count; ++k) {
+        ASSERT_TRUE(d->read_frame(k, frame).ok());
         ASSERT_EQ(std::memcmp(frame.data(), recon.frames.data() + k * stride, stride * sizeof(float)), 0)
             << name << " frame " << k;
       }

@@ -17,13 +17,13 @@ namespace {
 using testing::CollectSink;
 
 std::vector<float> decode_all(std::span<const uint8_t> bytes, Decoder** out = nullptr) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "test.msq"));
+  auto d = Decoder::open(bytes, {}, "test.msq");
   EXPECT_TRUE(d.ok()) << d.status().message();
   if (!d.ok()) return {};
-  std::vector<float> all((*d)->info().floats_per_frame() * (*d)->info().frame_count);
-  for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-    Status s = (*d)->read_frame(
-        k, std::span<float>(all).subspan(k * (*d)->info().floats_per_frame(), (*d)->info().floats_per_frame()));
+  std::vector<float> all(d->info().floats_per_frame() * d->info().frame_count);
+  for (uint32_t k = 0; k < d->info().frame_count; ++k) {
+    Status s =
+        d->read_frame(k, std::span<float>(all).subspan(k * d->info().floats_per_frame(), d->info().floats_per_frame()));
     EXPECT_TRUE(s.ok()) << s.message();
   }
   (void)out;
@@ -85,12 +85,12 @@ TEST(Codec, RandomAccessEqualsSequentialDecoding) {
   o.gof = 16;
   ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
   std::vector<float> sequential = decode_all(bytes);
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "x.msq"));
+  auto d = Decoder::open(bytes, {}, "x.msq");
   ASSERT_TRUE(d.ok());
   const size_t stride = s.info.floats_per_frame();
   std::vector<float> frame(stride);
   for (uint32_t k : {69u, 3u, 40u, 16u, 15u, 48u, 0u, 33u}) {
-    ASSERT_TRUE((*d)->read_frame(k, frame).ok());
+    ASSERT_TRUE(d->read_frame(k, frame).ok());
     EXPECT_EQ(std::memcmp(frame.data(), sequential.data() + k * stride, stride * sizeof(float)), 0) << k;
   }
 }
@@ -133,11 +133,11 @@ std::vector<size_t> chunk_offsets(const std::vector<uint8_t>& b) {
 }
 
 Status open_and_decode(const std::vector<uint8_t>& bytes) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "bad.msq"));
+  auto d = Decoder::open(bytes, {}, "bad.msq");
   if (!d.ok()) return d.status();
-  std::vector<float> frame((*d)->info().floats_per_frame());
-  for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-    MESHSEQ_RETURN_IF_ERROR((*d)->read_frame(k, frame));
+  std::vector<float> frame(d->info().floats_per_frame());
+  for (uint32_t k = 0; k < d->info().frame_count; ++k) {
+    MESHSEQ_RETURN_IF_ERROR(d->read_frame(k, frame));
   }
   return {};
 }
@@ -191,11 +191,11 @@ TEST(Codec, DamagedFilesGiveClearErrors) {
 // the GOF-by-GOF decoder (threads = 1): equal frames and equal errors, in
 // order and with jumps, for damaged streams whose chunk CRC is right.
 std::unique_ptr<Decoder> open_with_threads(const std::vector<uint8_t>& bytes, uint32_t threads) {
-  DecoderLimits limits;
+  DecodeOptions limits;
   limits.threads = threads;
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "p.msq"), limits);
+  auto d = Decoder::open(bytes, limits, "p.msq");
   EXPECT_TRUE(d.ok()) << d.status().message();
-  return d.ok() ? std::move(*d) : nullptr;
+  return d.ok() ? std::make_unique<Decoder>(std::move(*d)) : nullptr;
 }
 
 // Reads `frames` in turn: each frame's values, or its error message.
@@ -219,11 +219,11 @@ size_t varint_size(uint64_t v) {
 // `bytes` with stream `stream` (0 LF, j HF level j) of GOF g damaged so that
 // the stream decoder fails, the chunk's CRC made right again.
 std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g, uint32_t stream) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "p.msq"));
+  auto d = Decoder::open(bytes, {}, "p.msq");
   EXPECT_TRUE(d.ok());
-  auto report = (*d)->report();
+  auto report = d->report();
   EXPECT_TRUE(report.ok());
-  const FileReport::Gof& info = report->gofs[g];
+  const GofReport& info = report->gofs[g];
   const size_t chunk = chunk_offsets(bytes)[2 + g];
   uint32_t length = 0;
   std::memcpy(&length, &bytes[chunk + 1], 4);
@@ -240,11 +240,12 @@ std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g
     std::memcpy(&out[chunk + 5 + length], &crc, 4);
     std::vector<uint8_t> payload(out.begin() + static_cast<std::ptrdiff_t>(chunk + 5),
                                  out.begin() + static_cast<std::ptrdiff_t>(chunk + 5 + length));
-    auto parsed = start_gof_decoding(payload, (*d)->header(), g, {}, (*d)->coding_graph(), DecodeDepth::kFraming);
+    auto parsed =
+        start_gof_decoding(payload, d->impl().file_header(), g, {}, d->impl().coding_graph(), DecodeDepth::kFraming);
     EXPECT_TRUE(parsed.ok());
     // Kept when the GOF-by-GOF decoder fails on this stream.
     auto fresh = open_with_threads(out, 1);
-    const uint32_t frame = g * (*d)->header().gof_size;
+    const uint32_t frame = g * d->impl().file_header().gof_size;
     const std::vector<uint32_t> one = {frame};
     const std::string what = stream == 0 ? "LF stream corrupt" : fmt::format("HF level {} stream corrupt", stream);
     if (read_frames(*fresh, one)[0].find(what) != std::string::npos) return out;
@@ -332,21 +333,23 @@ TEST(Codec, DroppingTheVertexOrderRenumbersFacesAndFramesAlike) {
   Sequence s = make_sample_animation({12, 10, 20});
   auto src = make_memory_source(s);
   EncoderOptions o;
-  o.connectivity.keep_vertex_order = false;
+  o.keep_vertex_order = false;
   o.quality = 12;
   std::vector<uint8_t> bytes;
   CollectSink recon;
   auto r = encode_memory(*src, &bytes, o, &recon);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  EXPECT_EQ(r->bits.permutation, 0u);
-  auto enc = connectivity::encode(s.connectivity, o.connectivity);
+  EXPECT_EQ(r->report.parts.permutation, 0u);
+  connectivity::EncodeOptions co;
+  co.keep_vertex_order = false;
+  auto enc = connectivity::encode(s.connectivity, co);
   ASSERT_TRUE(enc.ok());
   const std::vector<uint32_t>& to_input = enc->decoded_to_input;
   ASSERT_EQ(to_input.size(), s.info.vertex_count);
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "nv.msq"));
+  auto d = Decoder::open(bytes, {}, "nv.msq");
   ASSERT_TRUE(d.ok()) << d.status().message();
   // Faces: the input's, renumbered.
-  Connectivity mapped = *(*d)->connectivity();
+  Connectivity mapped = *d->connectivity();
   for (Triangle& t : mapped.triangles) {
     for (uint32_t& v : t) v = to_input[v];
   }
@@ -356,7 +359,7 @@ TEST(Codec, DroppingTheVertexOrderRenumbersFacesAndFramesAlike) {
   std::vector<float> frame(stride);
   const double tolerance = 8 * r->header.bbox_diagonal * std::exp2(-12.0);
   for (uint32_t k = 0; k < s.info.frame_count; ++k) {
-    ASSERT_TRUE((*d)->read_frame(k, frame).ok());
+    ASSERT_TRUE(d->read_frame(k, frame).ok());
     ASSERT_EQ(std::memcmp(frame.data(), recon.frames.data() + k * stride, stride * sizeof(float)), 0);
     for (size_t v = 0; v < s.info.vertex_count; ++v) {
       for (size_t a = 0; a < 3; ++a) {

@@ -24,7 +24,7 @@ std::vector<uint8_t> serialize_header(const FileHeader& h) {
   return std::move(w.bytes());
 }
 
-StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecoderLimits& limits) {
+StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits) {
   ByteReader r(payload);
   FileHeader h;
   uint8_t profile = 0, flags = 0;
@@ -43,8 +43,8 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
   if (h.vertex_count > limits.max_vertices) {
     return LimitExceeded("header: {} vertices exceed the decoder limit of {}", h.vertex_count, limits.max_vertices);
   }
-  if (h.levels > limits.max_levels) return Corrupt("header: {} lifting levels", h.levels);
-  if (h.clusters == 0 || h.clusters > limits.max_clusters) return Corrupt("header: {} clusters", h.clusters);
+  if (h.levels > kMaxLevels) return Corrupt("header: {} lifting levels", h.levels);
+  if (h.clusters == 0 || h.clusters > kMaxClusters) return Corrupt("header: {} clusters", h.clusters);
   if (h.gof_size == 0 || h.gof_size > h.frame_count) {
     if (h.gof_size == 0) return Corrupt("header: GOF size 0");
     h.gof_size = h.frame_count;  // a GOF longer than the sequence is the sequence
@@ -69,6 +69,24 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
                          h.gof_size, h.vertex_count, gof_bytes, limits.max_gof_bytes);
   }
   return h;
+}
+
+Header public_header(const FileHeader& h, uint16_t format_version) {
+  Header p;
+  p.format_version = format_version;
+  p.frame_count = h.frame_count;
+  p.vertex_count = h.vertex_count;
+  p.face_count = h.face_count;
+  p.frame_rate = h.frame_rate;
+  p.start_time = h.start_time;
+  p.profile = h.profile;
+  p.gof_size = h.gof_size;
+  p.gof_count = h.gof_count();
+  p.levels = h.levels;
+  p.clusters = h.clusters;
+  p.compensation = h.compensation;
+  p.bbox_diagonal = h.bbox_diagonal;
+  return p;
 }
 
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload) {

@@ -36,20 +36,9 @@ enum class ChunkType : uint8_t {
   kModel = 'M',  // optional, after the index: the allocation's model (model_chunk.h); decoders skip it
 };
 
-enum class Profile : uint8_t { kDefault = 0, kPaper = 1 };
-
-// Documented decoder limits (docs/FORMAT.md): checked before allocation.
-struct DecoderLimits {
-  uint32_t max_vertices = 1u << 26;
-  uint32_t max_frames = 1u << 30;
-  uint32_t max_levels = 10;
-  uint32_t max_clusters = 64;
-  // Working memory of one GOF (frames + look-ahead, floats and ints).
-  uint64_t max_gof_bytes = uint64_t{4} << 30;
-  // Worker threads of the decoder's pipeline (decoder.h): 0 one per core
-  // (none on a single core), 1 none (GOF by GOF, streams at once), n > 1 n.
-  uint32_t threads = 0;
-};
+// Format limits the encoder keeps to and the decoder checks (docs/FORMAT.md).
+inline constexpr uint32_t kMaxLevels = 10;
+inline constexpr uint32_t kMaxClusters = 64;
 
 struct FileHeader {
   uint32_t frame_count = 0;
@@ -70,8 +59,11 @@ struct FileHeader {
   uint32_t gof_count() const { return (frame_count + gof_size - 1) / gof_size; }
 };
 
+// What the public API shows of a header.
+Header public_header(const FileHeader& h, uint16_t format_version = kFormatVersion);
+
 std::vector<uint8_t> serialize_header(const FileHeader& h);
-StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecoderLimits& limits);
+StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits);
 
 // Appends a framed chunk to `out`.
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload);

@@ -5,14 +5,20 @@
 #include <numeric>
 #include <thread>
 
-namespace meshseq::codec {
+#include "meshseq/codec/model_chunk.h"
+#include "meshseq/connectivity/connectivity_coder.h"
+#include "meshseq/core/file.h"
+
+namespace meshseq {
+
+using namespace codec;
 
 // A GOF of the pipeline. Set at creation (then read-only): g, status (of
 // reading and parsing the chunk), bytes, decoding's parse, labels. Guarded by
 // pipeline_mutex_: remaining, next, lf_done, lf_failed, first_frame(_known),
 // out_of_memory, reconstructing, reconstructed, taken; a stream's job alone
 // writes its frames, the reconstruction job alone `frames` (until taken).
-struct Decoder::Pending {
+struct Decoder::Impl::Pending {
   uint32_t g = 0;
   Status status;
   std::vector<uint8_t> bytes;
@@ -50,25 +56,20 @@ std::vector<float> lookahead_frame(const GofPayload& p, size_t stride, int shift
 }
 }  // namespace
 
-Decoder::~Decoder() {
+Decoder::Impl::~Impl() {
   cancel_pipeline();
   pool_.reset();
 }
 
-StatusOr<std::unique_ptr<Decoder>> Decoder::open_file(const std::string& path, const DecoderLimits& limits) {
-  MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
-  return open(std::make_unique<InputFile>(std::move(file)), limits);
-}
-
-StatusOr<std::unique_ptr<Decoder>> Decoder::open(std::unique_ptr<ByteSource> source, const DecoderLimits& limits) {
-  if (!source) return InvalidArgument("Decoder::open: no byte source");
+StatusOr<std::unique_ptr<Decoder::Impl>> Decoder::Impl::open(std::unique_ptr<ByteSource> source,
+                                                             const DecodeOptions& limits) {
   const std::string name = source->name();
   return no_throw(name, [&] { return open_unguarded(std::move(source), limits); });
 }
 
-StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteSource> source,
-                                                           const DecoderLimits& limits) {
-  std::unique_ptr<Decoder> d(new Decoder());
+StatusOr<std::unique_ptr<Decoder::Impl>> Decoder::Impl::open_unguarded(std::unique_ptr<ByteSource> source,
+                                                                       const DecodeOptions& limits) {
+  std::unique_ptr<Impl> d(new Impl());
   d->limits_ = limits;
   const ByteSource& src = *source;
   const std::string& name = src.name();
@@ -93,9 +94,9 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   d->header_ = *header;
   const uint64_t connectivity_offset = next;
   MESHSEQ_RETURN_IF_ERROR(read_chunk(src, connectivity_offset, ChunkType::kConnectivity, &payload, &next));
-  connectivity::DecodeLimits climits;
+  meshseq::connectivity::DecodeLimits climits;
   climits.max_vertices = limits.max_vertices;
-  auto conn = connectivity::decode(payload, d->header_.vertex_count, climits);
+  auto conn = meshseq::connectivity::decode(payload, d->header_.vertex_count, climits);
   if (!conn.ok()) {
     return std::move(conn).take_status().context(fmt::format("{}: offset {}", name, connectivity_offset));
   }
@@ -147,6 +148,7 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   }
   d->index_offset_ = index_offset;
 
+  d->public_header_ = public_header(d->header_, d->version_);
   d->info_.frame_count = d->header_.frame_count;
   d->info_.vertex_count = d->header_.vertex_count;
   d->info_.frame_rate = d->header_.frame_rate;
@@ -156,7 +158,7 @@ StatusOr<std::unique_ptr<Decoder>> Decoder::open_unguarded(std::unique_ptr<ByteS
   return d;
 }
 
-StatusOr<std::vector<uint8_t>> Decoder::read_gof_chunk(uint32_t g, std::vector<uint8_t> buffer) const {
+StatusOr<std::vector<uint8_t>> Decoder::Impl::read_gof_chunk(uint32_t g, std::vector<uint8_t> buffer) const {
   std::vector<uint8_t> payload = std::move(buffer);
   uint64_t next = 0;
   MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, gof_offsets_[g], ChunkType::kGof, &payload, &next));
@@ -168,14 +170,15 @@ StatusOr<std::vector<uint8_t>> Decoder::read_gof_chunk(uint32_t g, std::vector<u
   return payload;
 }
 
-Status Decoder::prepare_labels(uint32_t g) {
+Status Decoder::Impl::prepare_labels(uint32_t g) {
   if (labels_for_ == int64_t{g}) return {};
   // Walk back to the chunk that sent the labels in force at g.
   int64_t from = g;
   for (; from >= 0; --from) {
     if (labels_for_ == from) break;  // known labels, reused up to g
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_gof_chunk(static_cast<uint32_t>(from)));
-    auto p = decode_gof_payload(bytes, header_, static_cast<uint32_t>(from), {}, graph_, {}, DecodeDepth::kLabels);
+    auto p = decode_gof_payload(bytes, header_, static_cast<uint32_t>(from), {}, graph_, {}, DecodeDepth::kLabels,
+                                limits_.threads);
     if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {}", source_->name(), from));
     if (p->cluster_mode == ClusterMode::kNew) {
       labels_ = std::move(p->labels);
@@ -191,7 +194,7 @@ Status Decoder::prepare_labels(uint32_t g) {
   return {};
 }
 
-Status Decoder::prepare_first_frame(uint32_t g) {
+Status Decoder::Impl::prepare_first_frame(uint32_t g) {
   if (g == 0 || first_frame_for_ == int64_t{g}) return {};
   // Frame 0 of GOF g is the look-ahead LF value of chunk g - 1. When LF
   // streams refer to their GOF's frame 0, that needs the chain of LF streams
@@ -206,7 +209,7 @@ Status Decoder::prepare_first_frame(uint32_t g) {
     const bool known = h > 0 && first_frame_for_ == int64_t{h};
     auto p = decode_gof_payload(bytes, header_, h, {}, graph_,
                                 known ? std::span<const float>(first_frame_) : std::span<const float>(),
-                                DecodeDepth::kLowFrequency);
+                                DecodeDepth::kLowFrequency, limits_.threads);
     if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {}", source_->name(), h));
     const int32_t* q = p->q.data() + size_t{p->frames} * stride;
     first_frame_.resize(stride);
@@ -218,7 +221,7 @@ Status Decoder::prepare_first_frame(uint32_t g) {
   return {};
 }
 
-StatusOr<std::span<const float>> Decoder::decode_gof(uint32_t g) {
+StatusOr<std::span<const float>> Decoder::Impl::decode_gof(uint32_t g) {
   auto frames = no_throw(source_->name(), [&] { return decode_gof_unguarded(g); });
   if (!frames.ok() && frames.status().code() == StatusCode::kOutOfMemory) {
     // Nothing decoded so far is trusted after an allocation failed midway.
@@ -228,13 +231,13 @@ StatusOr<std::span<const float>> Decoder::decode_gof(uint32_t g) {
   return frames;
 }
 
-void Decoder::cancel_pipeline() {
+void Decoder::Impl::cancel_pipeline() {
   std::lock_guard lock(pipeline_mutex_);
   for (auto& p : pipeline_) p->cancelled = true;
   pipeline_.clear();
 }
 
-void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
+void Decoder::Impl::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
   pool_->submit([this, p, k] {
     bool ok = false, out_of_memory = false, ran = false;
     std::unique_ptr<SpatialScratch> scratch;
@@ -312,7 +315,7 @@ void Decoder::submit_stream(const std::shared_ptr<Pending>& p, uint32_t k) {
   });
 }
 
-void Decoder::maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uint32_t running) {
+void Decoder::Impl::maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uint32_t running) {
   // `running`: 1 from the last stream's job (counted out right after), 0
   // where frame 0 arrives after every stream is done.
   if (p->reconstructing || p->taken || p->cancelled || p->broken || p->out_of_memory || !p->status.ok() ||
@@ -348,7 +351,7 @@ void Decoder::maybe_submit_reconstruction(const std::shared_ptr<Pending>& p, uin
   });
 }
 
-void Decoder::reconstruct(const Pending& p, HugeVector<float>& frames) const {
+void Decoder::Impl::reconstruct(const Pending& p, HugeVector<float>& frames) const {
   const GofLayout layout = gof_layout_for(header_, p.g);
   // Every frame is written (without a look-ahead the last is not used).
   frames.resize((size_t{layout.frames} + 1) * info_.floats_per_frame());
@@ -356,8 +359,8 @@ void Decoder::reconstruct(const Pending& p, HugeVector<float>& frames) const {
                   p.g == 0 ? std::span<const float>() : std::span<const float>(p.first_frame), frames);
 }
 
-std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<const uint8_t> labels_before,
-                                                         const std::shared_ptr<Pending>& previous) {
+std::shared_ptr<Decoder::Impl::Pending> Decoder::Impl::start_pending(uint32_t g, std::span<const uint8_t> labels_before,
+                                                                     const std::shared_ptr<Pending>& previous) {
   auto p = std::make_shared<Pending>();
   p->g = g;
   auto bytes = read_gof_chunk(g, std::move(spare_bytes_));
@@ -415,7 +418,7 @@ std::shared_ptr<Decoder::Pending> Decoder::start_pending(uint32_t g, std::span<c
   return p;
 }
 
-StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
+StatusOr<std::span<const float>> Decoder::Impl::decode_gof_pipelined(uint32_t g) {
   const size_t stride = info_.floats_per_frame();
   const GofLayout layout = gof_layout_for(header_, g);
   // The frames handed out last are no longer read (current_ is -1): their
@@ -495,7 +498,7 @@ StatusOr<std::span<const float>> Decoder::decode_gof_pipelined(uint32_t g) {
   return std::span<const float>(frames_).first(size_t{layout.frames} * stride);
 }
 
-StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
+StatusOr<std::span<const float>> Decoder::Impl::decode_gof_unguarded(uint32_t g) {
   if (g >= gof_count()) return InvalidArgument("{}: GOF {} of {}", source_->name(), g, gof_count());
   const size_t stride = info_.floats_per_frame();
   const GofLayout layout = gof_layout_for(header_, g);
@@ -519,9 +522,9 @@ StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
       MESHSEQ_RETURN_IF_ERROR(prepare_labels(g - 1));
     }
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_gof_chunk(g));
-    auto p =
-        decode_gof_payload(bytes, header_, g, labels_, graph_,
-                           g == 0 ? std::span<const float>() : std::span<const float>(first_frame_), DecodeDepth::kAll);
+    auto p = decode_gof_payload(bytes, header_, g, labels_, graph_,
+                                g == 0 ? std::span<const float>() : std::span<const float>(first_frame_),
+                                DecodeDepth::kAll, limits_.threads);
     if (!p.ok())
       return std::move(p).take_status().context(
           fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
@@ -540,7 +543,7 @@ StatusOr<std::span<const float>> Decoder::decode_gof_unguarded(uint32_t g) {
   return std::span<const float>(frames_).first(size_t{layout.frames} * stride);
 }
 
-Status Decoder::read_frame(uint32_t index, std::span<float> xyz) {
+Status Decoder::Impl::read_frame(uint32_t index, std::span<float> xyz) {
   if (index >= info_.frame_count || xyz.size() != info_.floats_per_frame()) {
     return InvalidArgument("{}: frame {} of {} requested", source_->name(), index, info_.frame_count);
   }
@@ -552,7 +555,7 @@ Status Decoder::read_frame(uint32_t index, std::span<float> xyz) {
   return {};
 }
 
-StatusOr<std::span<const float>> Decoder::read_block(uint32_t index, uint32_t* first) {
+StatusOr<std::span<const float>> Decoder::Impl::read_block(uint32_t index, uint32_t* first) {
   if (index >= info_.frame_count) {
     return InvalidArgument("{}: frame {} of {} requested", source_->name(), index, info_.frame_count);
   }
@@ -561,43 +564,81 @@ StatusOr<std::span<const float>> Decoder::read_block(uint32_t index, uint32_t* f
   return decode_gof(g);
 }
 
-StatusOr<FileReport> Decoder::report() const {
+StatusOr<BitReport> Decoder::Impl::report() const {
   return no_throw(source_->name(), [&] { return report_unguarded(); });
 }
 
-StatusOr<FileReport> Decoder::report_unguarded() const {
-  FileReport r;
-  r.header = header_;
-  r.version = version_;
-  r.bytes = source_->size();
-  r.connectivity_method = connectivity_method_;
-  r.bits.connectivity = 8 * (connectivity_bytes_ - permutation_bytes_);
-  r.bits.permutation = 8 * permutation_bytes_;
-  r.bits.hf.assign(header_.levels, 0);
+StatusOr<BitReport> Decoder::Impl::report_unguarded() const {
+  BitReport r;
+  PartBits& bits = r.parts;
+  bits.connectivity = 8 * (connectivity_bytes_ - permutation_bytes_);
+  bits.permutation = 8 * permutation_bytes_;
+  bits.hf.assign(header_.levels, 0);
   for (uint32_t g = 0; g < gof_count(); ++g) {
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, read_gof_chunk(g));
     auto p = decode_gof_payload(bytes, header_, g, {}, graph_, {}, DecodeDepth::kFraming);
     if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {}", source_->name(), g));
-    r.bits.compensation += 8 * (p->label_bytes + p->displacement_bytes);
-    r.bits.lf += 8 * p->lf_bytes;
-    for (size_t j = 0; j < p->hf_bytes.size(); ++j) r.bits.hf[j] += 8 * p->hf_bytes[j];
-    FileReport::Gof info;
-    info.first_frame = p->first_frame;
-    info.frames = p->frames;
-    info.bytes = bytes.size() + kChunkOverhead;
-    info.steps = p->steps;
-    info.cluster_mode = p->cluster_mode;
-    info.lf_bytes = p->lf_bytes;
-    info.hf_bytes.assign(p->hf_bytes.begin(), p->hf_bytes.end());
-    r.gofs.push_back(std::move(info));
+    GofReport gof;
+    gof.first_frame = p->first_frame;
+    gof.frames = p->frames;
+    gof.bytes = bytes.size() + kChunkOverhead;
+    gof.steps = p->steps;
+    gof.compensation_bytes = p->label_bytes + p->displacement_bytes;
+    gof.lf_bytes = p->lf_bytes;
+    gof.hf_bytes.assign(p->hf_bytes.begin(), p->hf_bytes.end());
+    bits.compensation += 8 * gof.compensation_bytes;
+    bits.lf += 8 * gof.lf_bytes;
+    for (size_t j = 0; j < gof.hf_bytes.size(); ++j) bits.hf[j] += 8 * gof.hf_bytes[j];
+    r.gofs.push_back(std::move(gof));
   }
   if (model_offset_ != 0) {
+    std::vector<uint8_t> payload;
     uint64_t next = 0;
-    MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, model_offset_, ChunkType::kModel, &r.model, &next));
-    r.bits.model = 8 * (r.model.size() + kChunkOverhead);
+    MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, model_offset_, ChunkType::kModel, &payload, &next));
+    bits.model = 8 * (payload.size() + kChunkOverhead);
+    auto model = parse_model(payload, gof_count(), header_.levels);
+    if (!model.ok()) return std::move(model).take_status().context(source_->name());
+    r.model = std::move(*model);
+    for (SubbandReport& s : r.model) {
+      const GofSteps& steps = r.gofs[s.gof].steps;
+      s.step = s.level == 0 ? steps.lf[s.axis] : steps.hf[s.level - 1][s.axis];
+      r.model_rate_fits = r.model_rate_fits || s.rate_sigma > 0;
+    }
   }
-  r.bits.header = 8 * r.bytes - r.bits.total();
+  bits.header = 8 * source_->size() - bits.total();
   return r;
 }
 
-}  // namespace meshseq::codec
+// The public Decoder: its Impl, and the frames of a GOF as frames.
+
+Decoder::Decoder(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Decoder::Decoder(Decoder&&) noexcept = default;
+Decoder& Decoder::operator=(Decoder&&) noexcept = default;
+Decoder::~Decoder() = default;
+
+StatusOr<Decoder> Decoder::open(std::span<const uint8_t> bytes, const DecodeOptions& options, const std::string& name) {
+  MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<Impl> impl,
+                           Impl::open(std::make_unique<MemoryByteSource>(bytes, name), options));
+  return Decoder(std::move(impl));
+}
+
+StatusOr<Decoder> Decoder::open_file(const std::string& path, const DecodeOptions& options) {
+  MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
+  MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<Impl> impl,
+                           Impl::open(std::make_unique<InputFile>(std::move(file)), options));
+  return Decoder(std::move(impl));
+}
+
+const Header& Decoder::header() const { return impl_->header(); }
+uint64_t Decoder::bytes() const { return impl_->bytes(); }
+std::span<const Triangle> Decoder::faces() const { return impl_->connectivity().triangles; }
+const SequenceInfo& Decoder::info() const { return impl_->info(); }
+const Connectivity* Decoder::connectivity() const { return &impl_->connectivity(); }
+StatusOr<std::span<const float>> Decoder::decode_gof(uint32_t g) { return impl_->decode_gof(g); }
+Status Decoder::read_frame(uint32_t index, std::span<float> xyz) { return impl_->read_frame(index, xyz); }
+StatusOr<std::span<const float>> Decoder::read_block(uint32_t index, uint32_t* first) {
+  return impl_->read_block(index, first);
+}
+StatusOr<BitReport> Decoder::report() const { return impl_->report(); }
+
+}  // namespace meshseq

@@ -1,5 +1,5 @@
-// The decoder: a .msq file as a FrameSource. Frames are decoded one GOF at
-// a time; reading in order decodes each chunk once, a jump to frame k
+// The decoder behind the public meshseq::Decoder (meshseq/meshseq.h): a .msq
+// file decoded one GOF at a time; reading in order decodes each chunk once, a jump to frame k
 // decodes the chunks its GOF depends on (the previous chunk's last LF value,
 // and the cluster labels in force).
 //
@@ -11,7 +11,7 @@
 // reported when that GOF is asked for, exactly as without the pipeline.
 //
 // Safe for untrusted input: every count is checked against the documented
-// limits (DecoderLimits) and against the bytes that remain before anything
+// limits (DecodeOptions) and against the bytes that remain before anything
 // is allocated; every chunk's CRC is verified before it is parsed; every
 // failure is a Status naming the file and the byte offset or GOF. No
 // exception leaves it: memory that cannot be had within those limits is a
@@ -25,63 +25,44 @@
 #include <string>
 #include <vector>
 
-#include "meshseq/codec/codec.h"
 #include "meshseq/codec/gof_coder.h"
 #include "meshseq/core/parallel.h"
+#include "meshseq/meshseq.h"
 
-namespace meshseq::codec {
+namespace meshseq {
 
-// What `info` shows of a .msq file (no entropy decoding needed).
-struct FileReport {
-  FileHeader header;
-  uint16_t version = 0;
-  uint64_t bytes = 0;
-  PartBits bits;
-  uint32_t connectivity_method = 0;
-  struct Gof {
-    uint32_t first_frame = 0, frames = 0;
-    uint64_t bytes = 0;
-    GofSteps steps;
-    ClusterMode cluster_mode = ClusterMode::kSingle;
-    uint64_t lf_bytes = 0;           // of the LF stream
-    std::vector<uint64_t> hf_bytes;  // of each HF level's stream
-  };
-  std::vector<Gof> gofs;
-  // The payload of the optional 'M' chunk (CRC checked; parse with
-  // model_chunk.h), empty without one.
-  std::vector<uint8_t> model;
-};
-
-class Decoder final : public FrameSource {
+// The implementation behind the public Decoder (meshseq/meshseq.h).
+struct Decoder::Impl {
  public:
-  ~Decoder() override;
-  static StatusOr<std::unique_ptr<Decoder>> open(std::unique_ptr<ByteSource> source, const DecoderLimits& limits = {});
-  static StatusOr<std::unique_ptr<Decoder>> open_file(const std::string& path, const DecoderLimits& limits = {});
+  ~Impl();
+  static StatusOr<std::unique_ptr<Impl>> open(std::unique_ptr<ByteSource> source, const DecodeOptions& options);
 
-  const SequenceInfo& info() const override { return info_; }
-  const Connectivity* connectivity() const override { return &connectivity_; }
+  const SequenceInfo& info() const { return info_; }
+  const Connectivity& connectivity() const { return connectivity_; }
   // The vertex order and neighbourhoods the geometry is coded in (tools and fuzz seeds).
-  const CodingGraph& coding_graph() const { return graph_; }
-  Status read_frame(uint32_t index, std::span<float> xyz) override;
-  // The frames of the GOF that holds frame `index` (decode_gof()).
-  StatusOr<std::span<const float>> read_block(uint32_t index, uint32_t* first) override;
-
-  const FileHeader& header() const { return header_; }
+  const codec::CodingGraph& coding_graph() const { return graph_; }
+  const codec::FileHeader& file_header() const { return header_; }
+  const Header& header() const { return public_header_; }
   uint32_t gof_count() const { return header_.gof_count(); }
+  const std::string& name() const { return source_->name(); }
+  uint64_t bytes() const { return source_->size(); }
   // Decodes GOF g (if it is not the current one) and returns its frames
   // (frames x 3V floats).
   StatusOr<std::span<const float>> decode_gof(uint32_t g);
+  Status read_frame(uint32_t index, std::span<float> xyz);
+  // The frames of the GOF that holds frame `index` (decode_gof()).
+  StatusOr<std::span<const float>> read_block(uint32_t index, uint32_t* first);
 
   // Parameters and bits per part, from the chunk framing and stream lengths.
-  StatusOr<FileReport> report() const;
+  StatusOr<BitReport> report() const;
 
  private:
-  Decoder() = default;
+  Impl() = default;
   // The public functions run these through no_throw() (status.h).
-  static StatusOr<std::unique_ptr<Decoder>> open_unguarded(std::unique_ptr<ByteSource> source,
-                                                           const DecoderLimits& limits);
+  static StatusOr<std::unique_ptr<Impl>> open_unguarded(std::unique_ptr<ByteSource> source,
+                                                        const DecodeOptions& options);
   StatusOr<std::span<const float>> decode_gof_unguarded(uint32_t g);
-  StatusOr<FileReport> report_unguarded() const;
+  StatusOr<BitReport> report_unguarded() const;
   // `buffer`: storage to reuse (its capacity), or empty.
   StatusOr<std::vector<uint8_t>> read_gof_chunk(uint32_t g, std::vector<uint8_t> buffer = {}) const;
   Status prepare_labels(uint32_t g);
@@ -101,8 +82,9 @@ class Decoder final : public FrameSource {
   void cancel_pipeline();
 
   std::unique_ptr<ByteSource> source_;
-  DecoderLimits limits_;
-  FileHeader header_;
+  DecodeOptions limits_;
+  codec::FileHeader header_;
+  Header public_header_;
   uint16_t version_ = 0;
   SequenceInfo info_;
   Connectivity connectivity_;
@@ -112,7 +94,7 @@ class Decoder final : public FrameSource {
   std::vector<uint64_t> gof_offsets_;
   uint64_t index_offset_ = 0;
   uint64_t model_offset_ = 0;  // of the optional 'M' chunk, 0 without one
-  CodingGraph graph_;
+  codec::CodingGraph graph_;
 
   // State of the GOF decoded last.
   int64_t current_ = -1;
@@ -124,13 +106,13 @@ class Decoder final : public FrameSource {
 
   std::mutex pipeline_mutex_;
   std::condition_variable pipeline_changed_;
-  std::deque<std::shared_ptr<Pending>> pipeline_;               // consecutive GOFs, at most 2
-  HugeVector<int32_t> spare_q_;                                 // a done GOF's buffer, reused
-  HugeVector<float> spare_frames_;                              // frames of a GOF handed out before, reused
-  std::vector<uint8_t> spare_bytes_;                            // a done GOF's chunk, reused (fresh pages cost faults)
-  std::vector<std::unique_ptr<SpatialScratch>> spare_scratch_;  // the jobs', reused
+  std::deque<std::shared_ptr<Pending>> pipeline_;  // consecutive GOFs, at most 2
+  HugeVector<int32_t> spare_q_;                    // a done GOF's buffer, reused
+  HugeVector<float> spare_frames_;                 // frames of a GOF handed out before, reused
+  std::vector<uint8_t> spare_bytes_;               // a done GOF's chunk, reused (fresh pages cost faults)
+  std::vector<std::unique_ptr<codec::SpatialScratch>> spare_scratch_;  // the jobs', reused
   bool pool_tried_ = false;
   std::unique_ptr<WorkerPool> pool_;  // last: stopped before the rest goes
 };
 
-}  // namespace meshseq::codec
+}  // namespace meshseq

@@ -76,7 +76,7 @@ void squared_distances(const float* a, const double* t, size_t dims, double* out
 }  // namespace
 
 std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t stride,
-                                          std::span<const uint32_t> reference, uint32_t clusters) {
+                                          std::span<const uint32_t> reference, uint32_t clusters, unsigned threads) {
   const size_t vertices = stride / 3;
   std::vector<uint8_t> label(vertices, 0);
   if (clusters <= 1 || vertices <= 1 || reference.size() < 2) return label;
@@ -148,7 +148,7 @@ std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t 
     std::vector<std::function<bool()>> halves = {[&] { return assign(0, half); },
                                                  [&] { return assign(half, vertices); }};
     if (vertices >= 4096) {
-      run_all(halves);
+      run_all(halves, {}, threads);
     } else {
       assign(0, vertices);
     }

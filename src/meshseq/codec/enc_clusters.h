@@ -23,7 +23,7 @@ namespace meshseq::codec {
 // that frame t is compensated onto (reference[0] unused). Returns one label
 // per vertex in 0..clusters-1. Deterministic.
 std::vector<uint8_t> cluster_trajectories(std::span<const float> frames, size_t stride,
-                                          std::span<const uint32_t> reference, uint32_t clusters);
+                                          std::span<const uint32_t> reference, uint32_t clusters, unsigned threads);
 
 // Mean displacement per cluster and frame, quantized with `step`.
 Displacements estimate_displacements(std::span<const float> frames, size_t stride, std::span<const uint32_t> reference,

@@ -22,9 +22,10 @@ inline int32_t quantize_value(float v, float step) {
 }  // namespace
 
 GofEncoder::GofEncoder(const FileHeader& header, const Connectivity& connectivity, std::span<const uint32_t> traversal,
-                       double quality)
+                       double quality, unsigned threads)
     : h_(header),
       quality_(quality),
+      threads_(threads),
       stride_(size_t{header.vertex_count} * 3),
       graph_(coding_graph_for(header, connectivity, traversal)) {}
 
@@ -134,7 +135,7 @@ double GofEncoder::side_bits(const GofPayload& g, const GofLayout& layout) const
   probe.steps.hf.assign(h_.levels, {1.0f, 1.0f, 1.0f});
   probe.q.assign((size_t{layout.frames} + 1) * stride_, 0);
   ByteWriter w;
-  append_chunk(w, ChunkType::kGof, encode_gof_payload(probe, layout, h_, graph_, {}));
+  append_chunk(w, ChunkType::kGof, encode_gof_payload(probe, layout, h_, graph_, {}, threads_));
   const size_t streams = std::accumulate(probe.hf_bytes.begin(), probe.hf_bytes.end(), probe.lf_bytes);
   return 8.0 * static_cast<double>(w.size() - streams);
 }
@@ -214,7 +215,7 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
   for (size_t k = 0; k < streams.size(); ++k) {
     costs.push_back(stream_work_estimate(static_cast<uint32_t>(k), streams[k].size()));
   }
-  run_all(tasks, costs);
+  run_all(tasks, costs, threads_);
 }
 
 void GofEncoder::reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry,
@@ -243,7 +244,7 @@ void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, HugeVector<f
   }
   const uint32_t clusters = use ? h_.clusters : 1;
   if (clusters > 1) {
-    std::vector<uint8_t> labels = cluster_trajectories(frames, stride_, reference, clusters);
+    std::vector<uint8_t> labels = cluster_trajectories(frames, stride_, reference, clusters, threads_);
     if (labels == carry.labels) {
       g.cluster_mode = ClusterMode::kPrevious;
     } else {

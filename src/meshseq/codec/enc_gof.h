@@ -22,8 +22,10 @@ struct Carry {
 
 class GofEncoder {
  public:
+  // `threads`: for the work inside a GOF (run_all()).
   GofEncoder(const FileHeader& header, const Connectivity& connectivity, std::span<const uint32_t> traversal,
-             double quality);
+             double quality, unsigned threads);
+  unsigned threads() const { return threads_; }
 
   const CodingGraph& graph() const { return graph_; }
   // The transform of the prepared GOF (compensated frames, HF frames replaced
@@ -66,6 +68,7 @@ class GofEncoder {
 
   const FileHeader& h_;
   double quality_;
+  unsigned threads_;
   size_t stride_;
   CodingGraph graph_;
   HugeVector<float> coefficients_;  // the transform of the compensated GOF

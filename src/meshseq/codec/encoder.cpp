@@ -7,18 +7,12 @@
 #include "meshseq/codec/enc_gof.h"
 #include "meshseq/codec/enc_rate_control.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/model_chunk.h"
+#include "meshseq/core/file.h"
+#include "meshseq/metrics/metrics.h"
 
 namespace meshseq::codec {
 namespace {
-
-class FileSink final : public ByteSink {
- public:
-  explicit FileSink(AtomicOutput& out) : out_(out) {}
-  Status write(std::span<const uint8_t> bytes) override { return out_.write(bytes); }
-
- private:
-  AtomicOutput& out_;
-};
 
 // Frames of a source with its vertices renumbered: vertex d of the view is
 // vertex order[d] of the source.
@@ -194,41 +188,18 @@ void report_subbands(uint32_t g, const AllocationProblem& problem, const GofPayl
     s.step = s.level == 0 ? payload.steps.lf[s.axis] : payload.steps.hf[s.level - 1][s.axis];
     s.predicted_bits = a.subband_bits[b];
     s.correction = m.correction;
-    result.subbands.push_back(s);
+    result.report.model.push_back(s);
   }
 }
 
 }  // namespace
-
-Status validate_options(const EncoderOptions& o) {
-  if (o.levels > 10) return InvalidArgument("--levels {} is out of range (0..10)", o.levels);
-  if (o.clusters && (*o.clusters < 1 || *o.clusters > 64)) {
-    return InvalidArgument("--clusters {} is out of range (1..64)", *o.clusters);
-  }
-  if (o.gof != 0 && o.gof % (1u << o.levels) != 0) {
-    return InvalidArgument("--gof {} must be a multiple of 2^levels = {} (or 0 for the whole sequence)", o.gof,
-                           1u << o.levels);
-  }
-  if (!(o.quality > -30 && o.quality < 40)) return InvalidArgument("--quality {} is out of range", o.quality);
-  if (o.target_bpvf && o.target_kg) return InvalidArgument("--bpvf and --kg cannot be combined");
-  if (o.target_bpvf && !(*o.target_bpvf > 0 && *o.target_bpvf < 1000)) {
-    return InvalidArgument("--bpvf {} is out of range", *o.target_bpvf);
-  }
-  if (o.target_kg && !(*o.target_kg > 0 && *o.target_kg < 100)) {
-    return InvalidArgument("--kg {} is out of range", *o.target_kg);
-  }
-  if (o.keep_model && !o.target_bpvf && !o.target_kg) {
-    return InvalidArgument("--keep-model needs --bpvf or --kg (with --quality no model is used)");
-  }
-  return {};
-}
 
 namespace {
 
 StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink& out, const EncoderOptions& options,
                                         FrameSink* reconstruction) {
   const auto start = std::chrono::steady_clock::now();
-  MESHSEQ_RETURN_IF_ERROR(validate_options(options));
+  MESHSEQ_RETURN_IF_ERROR(validate(options));
   RangeCheckedSource source(unchecked_source);
   const SequenceInfo& info = source.info();
   if (info.frame_count == 0 || info.vertex_count == 0) {
@@ -245,7 +216,10 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   Connectivity no_faces{info.vertex_count, {}};
   const Connectivity& conn = source.connectivity() ? *source.connectivity() : no_faces;
   h.face_count = static_cast<uint32_t>(conn.triangles.size());
-  MESHSEQ_ASSIGN_OR_RETURN(connectivity::Encoded conn_bytes, connectivity::encode(conn, options.connectivity));
+  connectivity::EncodeOptions conn_options;
+  conn_options.method = options.connectivity_method;
+  conn_options.keep_vertex_order = options.keep_vertex_order;
+  MESHSEQ_ASSIGN_OR_RETURN(connectivity::Encoded conn_bytes, connectivity::encode(conn, conn_options));
   // Without the permutation the decoder's vertices come in the coder's
   // order: every frame is coded in that order too.
   std::unique_ptr<FrameSource> reordered;
@@ -263,16 +237,16 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
                       decoded_conn->traversal_order.size() == info.vertex_count;
 
   EncodeResult result;
-  result.header = h;
   ByteWriter w;
   w.write_bytes(kMagic.data(), kMagic.size());
   w.write_le(kFormatVersion);
   w.write_le(uint16_t{0});
   append_chunk(w, ChunkType::kHeader, serialize_header(h));
   append_chunk(w, ChunkType::kConnectivity, conn_bytes.bytes);
-  result.bits.connectivity = 8 * conn_bytes.symbol_bytes;
-  result.bits.permutation = 8 * conn_bytes.permutation_bytes;
-  result.bits.hf.assign(h.levels, 0);
+  PartBits& bits = result.report.parts;
+  bits.connectivity = 8 * conn_bytes.symbol_bytes;
+  bits.permutation = 8 * conn_bytes.permutation_bytes;
+  bits.hf.assign(h.levels, 0);
   uint64_t offset = w.size();
   MESHSEQ_RETURN_IF_ERROR(out.write(w.bytes()));
 
@@ -281,7 +255,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   // The default profile plans the whole sequence first (enc_rate_control.h);
   // a single GOF needs no plan.
   const bool paper = h.profile == Profile::kPaper;
-  RateController rate(h, options.target_bpvf, options.target_kg, options.two_pass.value_or(!paper) && gofs > 1);
+  const bool two_pass = options.rate_plan == RatePlan::kAuto ? !paper : options.rate_plan == RatePlan::kSequence;
+  RateController rate(h, options.target_bpvf, options.target_kg, two_pass && gofs > 1);
   // The paper's allocation chooses every subband's step; the default
   // profile's scales one step by the synthesis weights (enc_allocation.h).
   auto allocation_at = [paper](const AllocationProblem& problem) -> AllocationAt {
@@ -295,7 +270,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   HugeVector<float> frames, originals, recon, attempt_recon;
   if (controlled && rate.two_pass()) {
     GofReader reader(frames_in, h);
-    GofEncoder gof_encoder(h, decoded_conn->connectivity, decoded_conn->traversal_order, options.quality);
+    GofEncoder gof_encoder(h, decoded_conn->connectivity, decoded_conn->traversal_order, options.quality,
+                           options.threads);
     Carry carry;
     for (uint32_t g = 0; g < gofs; ++g) {
       const GofLayout layout = gof_layout_for(h, g);
@@ -314,7 +290,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
       ByteWriter c;
       append_chunk(c, ChunkType::kGof,
                    encode_gof_payload(payload, layout, h, gof_encoder.graph(),
-                                      g == 0 ? std::span<const float>() : std::span<const float>(carry.reconstructed)));
+                                      g == 0 ? std::span<const float>() : std::span<const float>(carry.reconstructed),
+                                      options.threads));
       gof_encoder.reconstruct(payload, layout, carry, recon);
       rate.calibrate(a.lambda, 8.0 * static_cast<double>(c.size()) - side_bits,
                      squared_error(originals, std::span<const float>(recon).first(originals.size())));
@@ -324,7 +301,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
 
   ErrorAccumulator error(h.vertex_count);
   GofReader reader(frames_in, h);
-  GofEncoder gof_encoder(h, decoded_conn->connectivity, decoded_conn->traversal_order, options.quality);
+  GofEncoder gof_encoder(h, decoded_conn->connectivity, decoded_conn->traversal_order, options.quality,
+                         options.threads);
   Carry carry;
   std::vector<uint64_t> gof_offsets;
   for (uint32_t g = 0; g < gofs; ++g) {
@@ -343,7 +321,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
     if (!controlled) {
       gof_encoder.set_uniform_steps(payload);
       gof_encoder.quantize(payload, layout, carry);
-      append_chunk(chunk, ChunkType::kGof, encode_gof_payload(payload, layout, h, gof_encoder.graph(), first_frame));
+      append_chunk(chunk, ChunkType::kGof,
+                   encode_gof_payload(payload, layout, h, gof_encoder.graph(), first_frame, options.threads));
       gof_encoder.reconstruct(payload, layout, carry, recon);
       chunk_error = gof_error(recon);
       ++result.attempts;
@@ -418,7 +397,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
         trial.steps = a.steps;
         gof_encoder.quantize(trial, layout, carry);
         ByteWriter c;
-        append_chunk(c, ChunkType::kGof, encode_gof_payload(trial, layout, h, gof_encoder.graph(), first_frame));
+        append_chunk(c, ChunkType::kGof,
+                     encode_gof_payload(trial, layout, h, gof_encoder.graph(), first_frame, options.threads));
         gof_encoder.reconstruct(trial, layout, carry, attempt_recon);
         const double err = gof_error(attempt_recon);
         ++result.attempts;
@@ -478,15 +458,18 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
     offset += chunk.size();
     MESHSEQ_RETURN_IF_ERROR(out.write(chunk.bytes()));
 
-    result.bits.compensation += 8 * (payload.label_bytes + payload.displacement_bytes);
-    result.bits.lf += 8 * payload.lf_bytes;
-    std::vector<uint64_t> actual{8 * payload.lf_bytes};
-    for (size_t j = 0; j < payload.hf_bytes.size(); ++j) {
-      result.bits.hf[j] += 8 * payload.hf_bytes[j];
-      actual.push_back(8 * payload.hf_bytes[j]);
-    }
-    result.actual_bits.push_back(std::move(actual));
-    result.gof_steps.push_back(payload.steps);
+    GofReport gof;
+    gof.first_frame = payload.first_frame;
+    gof.frames = payload.frames;
+    gof.bytes = chunk.size();
+    gof.steps = payload.steps;
+    gof.compensation_bytes = payload.label_bytes + payload.displacement_bytes;
+    gof.lf_bytes = payload.lf_bytes;
+    gof.hf_bytes.assign(payload.hf_bytes.begin(), payload.hf_bytes.end());
+    bits.compensation += 8 * gof.compensation_bytes;
+    bits.lf += 8 * gof.lf_bytes;
+    for (size_t j = 0; j < gof.hf_bytes.size(); ++j) bits.hf[j] += 8 * gof.hf_bytes[j];
+    result.report.gofs.push_back(std::move(gof));
 
     for (uint32_t t = 0; t < layout.frames; ++t) {
       std::span<const float> rec(recon.data() + size_t{t} * stride, stride);
@@ -505,8 +488,8 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   append_chunk(tail, ChunkType::kIndex, serialize_index(gof_offsets));
   if (options.keep_model) {
     const size_t before = tail.size();
-    append_chunk(tail, ChunkType::kModel, serialize_model(result.subbands, gofs, h.levels, rate_fits));
-    result.bits.model = 8 * (tail.size() - before);
+    append_chunk(tail, ChunkType::kModel, serialize_model(result.report.model, gofs, h.levels, rate_fits));
+    bits.model = 8 * (tail.size() - before);
     if (tail.size() - before != model_bytes) {
       return Internal("model chunk of {} bytes, {} planned", tail.size() - before, model_bytes);
     }
@@ -517,34 +500,154 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   MESHSEQ_RETURN_IF_ERROR(out.write(tail.bytes()));
   if (reconstruction) MESHSEQ_RETURN_IF_ERROR(reconstruction->finish());
 
+  result.header = public_header(h);
   result.bytes = offset;
-  result.bits.header = 8 * result.bytes - result.bits.total();
-  result.error = error.result();
+  result.bpvf = 8.0 * static_cast<double>(offset) / (static_cast<double>(h.vertex_count) * h.frame_count);
+  bits.header = 8 * result.bytes - bits.total();
+  result.report.model_rate_fits = rate_fits && !result.report.model.empty();
+  const ErrorMetrics e = error.result();
+  result.error = {e.kg_error_percent, e.rmse, e.max_abs_error, e.psnr_db};
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
 }  // namespace
 
-StatusOr<EncodeResult> encode(FrameSource& source, ByteSink& out, const EncoderOptions& options,
-                              FrameSink* reconstruction) {
+StatusOr<EncodeResult> encode_stream(FrameSource& source, ByteSink& out, const EncoderOptions& options,
+                                     FrameSink* reconstruction) {
   return no_throw("encode", [&] { return encode_unguarded(source, out, options, reconstruction); });
-}
-
-StatusOr<EncodeResult> encode_file(FrameSource& source, const std::string& path, bool overwrite,
-                                   const EncoderOptions& options, FrameSink* reconstruction) {
-  MESHSEQ_ASSIGN_OR_RETURN(AtomicOutput file, AtomicOutput::create(path, overwrite));
-  FileSink sink(file);
-  MESHSEQ_ASSIGN_OR_RETURN(EncodeResult r, encode(source, sink, options, reconstruction));
-  MESHSEQ_RETURN_IF_ERROR(file.commit());
-  return r;
 }
 
 StatusOr<EncodeResult> encode_memory(FrameSource& source, std::vector<uint8_t>* bytes, const EncoderOptions& options,
                                      FrameSink* reconstruction) {
   bytes->clear();
   MemorySink sink(bytes);
-  return encode(source, sink, options, reconstruction);
+  return encode_stream(source, sink, options, reconstruction);
 }
 
 }  // namespace meshseq::codec
+
+// The public entry points (meshseq/meshseq.h).
+namespace meshseq {
+namespace {
+
+// Frames in memory as a source (the public encode() from memory).
+class SpanSource final : public FrameSource {
+ public:
+  SpanSource(const SequenceInfo& info, std::span<const float> positions, std::span<const Triangle> faces)
+      : info_(info), positions_(positions), faces_{info.vertex_count, {faces.begin(), faces.end()}} {}
+  const SequenceInfo& info() const override { return info_; }
+  const Connectivity* connectivity() const override { return faces_.triangles.empty() ? nullptr : &faces_; }
+  Status read_frame(uint32_t index, std::span<float> xyz) override {
+    const size_t stride = info_.floats_per_frame();
+    std::copy_n(positions_.begin() + static_cast<std::ptrdiff_t>(index * stride), stride, xyz.begin());
+    return {};
+  }
+
+ private:
+  SequenceInfo info_;
+  std::span<const float> positions_;
+  Connectivity faces_;
+};
+
+// The reconstruction into a vector.
+class VectorSink final : public FrameSink {
+ public:
+  explicit VectorSink(std::vector<float>* frames) : frames_(frames) { frames_->clear(); }
+  Status write_frame(std::span<const float> xyz) override {
+    frames_->insert(frames_->end(), xyz.begin(), xyz.end());
+    return {};
+  }
+  Status finish() override { return {}; }
+
+ private:
+  std::vector<float>* frames_;
+};
+
+codec::EncoderOptions internal(const EncodeOptions& options) {
+  codec::EncoderOptions o;
+  static_cast<EncodeOptions&>(o) = options;
+  return o;
+}
+
+class FileSink final : public codec::ByteSink {
+ public:
+  explicit FileSink(AtomicOutput& out) : out_(out) {}
+  Status write(std::span<const uint8_t> bytes) override { return out_.write(bytes); }
+
+ private:
+  AtomicOutput& out_;
+};
+
+Status check_positions(const SequenceInfo& info, std::span<const float> positions) {
+  if (positions.size() != info.floats_per_frame() * info.frame_count) {
+    return InvalidArgument("encode: {} floats for {} frames x {} vertices x 3", positions.size(), info.frame_count,
+                           info.vertex_count);
+  }
+  return {};
+}
+
+}  // namespace
+
+Status validate(const EncodeOptions& o) {
+  if (o.levels > codec::kMaxLevels) return InvalidArgument("--levels {} is out of range (0..10)", o.levels);
+  if (o.clusters && (*o.clusters < 1 || *o.clusters > codec::kMaxClusters)) {
+    return InvalidArgument("--clusters {} is out of range (1..64)", *o.clusters);
+  }
+  if (o.gof != 0 && o.gof % (1u << o.levels) != 0) {
+    return InvalidArgument("--gof {} must be a multiple of 2^levels = {} (or 0 for the whole sequence)", o.gof,
+                           1u << o.levels);
+  }
+  if (!(o.quality > -30 && o.quality < 40)) return InvalidArgument("--quality {} is out of range", o.quality);
+  if (o.target_bpvf && o.target_kg) return InvalidArgument("--bpvf and --kg cannot be combined");
+  if (o.target_bpvf && !(*o.target_bpvf > 0 && *o.target_bpvf < 1000)) {
+    return InvalidArgument("--bpvf {} is out of range", *o.target_bpvf);
+  }
+  if (o.target_kg && !(*o.target_kg > 0 && *o.target_kg < 100)) {
+    return InvalidArgument("--kg {} is out of range", *o.target_kg);
+  }
+  if (o.keep_model && !o.target_bpvf && !o.target_kg) {
+    return InvalidArgument("--keep-model needs --bpvf or --kg (with --quality no model is used)");
+  }
+  return {};
+}
+
+StatusOr<EncodeResult> encode(FrameSource& source, const EncodeOptions& options, std::vector<uint8_t>* out,
+                              FrameSink* reconstruction) {
+  return codec::encode_memory(source, out, internal(options), reconstruction);
+}
+
+StatusOr<EncodeResult> encode_file(FrameSource& source, const EncodeOptions& options, const std::string& path,
+                                   bool overwrite, FrameSink* reconstruction) {
+  MESHSEQ_ASSIGN_OR_RETURN(AtomicOutput file, AtomicOutput::create(path, overwrite));
+  FileSink sink(file);
+  MESHSEQ_ASSIGN_OR_RETURN(EncodeResult r, codec::encode_stream(source, sink, internal(options), reconstruction));
+  MESHSEQ_RETURN_IF_ERROR(file.commit());
+  return r;
+}
+
+StatusOr<EncodeResult> encode(const SequenceInfo& info, std::span<const float> positions,
+                              std::span<const Triangle> faces, const EncodeOptions& options, std::vector<uint8_t>* out,
+                              std::vector<float>* reconstruction) {
+  MESHSEQ_RETURN_IF_ERROR(check_positions(info, positions));
+  return no_throw("encode", [&]() -> StatusOr<EncodeResult> {
+    SpanSource source(info, positions, faces);
+    std::optional<VectorSink> sink;
+    if (reconstruction) sink.emplace(reconstruction);
+    return encode(source, options, out, sink ? &*sink : nullptr);
+  });
+}
+
+StatusOr<EncodeResult> encode_file(const SequenceInfo& info, std::span<const float> positions,
+                                   std::span<const Triangle> faces, const EncodeOptions& options,
+                                   const std::string& path, bool overwrite, std::vector<float>* reconstruction) {
+  MESHSEQ_RETURN_IF_ERROR(check_positions(info, positions));
+  return no_throw("encode", [&]() -> StatusOr<EncodeResult> {
+    SpanSource source(info, positions, faces);
+    std::optional<VectorSink> sink;
+    if (reconstruction) sink.emplace(reconstruction);
+    return encode_file(source, options, path, overwrite, sink ? &*sink : nullptr);
+  });
+}
+
+}  // namespace meshseq

@@ -221,7 +221,8 @@ CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& conne
 }
 
 std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout, const FileHeader& header,
-                                        const CodingGraph& graph, std::span<const float> first_frame) {
+                                        const CodingGraph& graph, std::span<const float> first_frame,
+                                        unsigned threads) {
   const std::span<const uint32_t> order = graph.order;
   const bool spatial = header.profile != Profile::kPaper;
   ByteWriter w;
@@ -276,7 +277,7 @@ std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout
   for (uint32_t k = 0; k < streams; ++k) {
     costs[k] = stream_work_estimate(k, k == 0 ? layout.lf.size() : layout.hf[k - 1].size());
   }
-  run_all(tasks, costs);
+  run_all(tasks, costs, threads);
   gof.lf_bytes = coded[0].size();
   gof.hf_bytes.clear();
   for (uint32_t k = 0; k < streams; ++k) {
@@ -422,8 +423,8 @@ Status GofDecoding::status() const {
 
 StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const FileHeader& header,
                                         uint32_t expected_index, std::span<const uint8_t> previous_labels,
-                                        const CodingGraph& graph, std::span<const float> first_frame,
-                                        DecodeDepth depth) {
+                                        const CodingGraph& graph, std::span<const float> first_frame, DecodeDepth depth,
+                                        unsigned threads) {
   MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<GofDecoding> d,
                            start_gof_decoding(bytes, header, expected_index, previous_labels, graph, depth));
   d->set_first_frame(first_frame);
@@ -433,7 +434,7 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
     tasks.push_back([&, k] { return d->decode(k, graph); });
     costs.push_back(d->cost(k, header.vertex_count));
   }
-  if (!run_all(tasks, costs)) MESHSEQ_RETURN_IF_ERROR(d->status());
+  if (!run_all(tasks, costs, threads)) MESHSEQ_RETURN_IF_ERROR(d->status());
   return std::move(d->payload);
 }
 

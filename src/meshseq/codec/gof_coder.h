@@ -36,11 +36,6 @@ namespace meshseq::codec {
 
 enum class ClusterMode : uint8_t { kSingle = 0, kPrevious = 1, kNew = 2 };
 
-struct GofSteps {
-  std::array<float, 3> lf{};
-  std::vector<std::array<float, 3>> hf;  // hf[j - 1]
-};
-
 struct GofPayload {
   uint32_t index = 0;
   uint32_t first_frame = 0;
@@ -71,8 +66,9 @@ std::vector<uint32_t> chunk_lf_frames(const GofLayout& layout, bool first_gof);
 // the spatial coder predicts from); see coding_graph_for().
 // `first_frame`: the decoded frame 0 of the GOF (empty for GOF 0), which the
 // default profile's LF prediction refers to.
+// `threads`: for the streams, coded at once (run_all()).
 std::vector<uint8_t> encode_gof_payload(GofPayload& gof, const GofLayout& layout, const FileHeader& header,
-                                        const CodingGraph& graph, std::span<const float> first_frame);
+                                        const CodingGraph& graph, std::span<const float> first_frame, unsigned threads);
 
 // How much of a chunk to entropy-decode; every stream's length is always
 // read and checked (so `info` can count bits without decoding).
@@ -80,10 +76,11 @@ enum class DecodeDepth { kFraming, kLabels, kLowFrequency, kAll };
 
 // `previous_labels`: labels in force before this GOF (for kPrevious; may be
 // empty below DecodeDepth::kAll).
+// `threads`: for the streams, decoded at once (run_all()).
 StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const FileHeader& header,
                                         uint32_t expected_index, std::span<const uint8_t> previous_labels,
                                         const CodingGraph& graph, std::span<const float> first_frame,
-                                        DecodeDepth depth = DecodeDepth::kAll);
+                                        DecodeDepth depth = DecodeDepth::kAll, unsigned threads = 0);
 
 // decode_gof_payload() in parts, for a caller that runs the entropy-coded
 // streams where it wants (the decoder's pipeline): start_gof_decoding()

@@ -19,24 +19,9 @@
 #include <vector>
 
 #include "meshseq/core/status.h"
+#include "meshseq/meshseq.h"
 
 namespace meshseq::codec {
-
-// One subband of one GOF as the allocation saw it.
-struct SubbandReport {
-  uint32_t gof = 0;
-  uint32_t level = 0;  // 0 = LF, j = HF level j
-  uint32_t axis = 0;
-  // The GGD of the coefficients (LF: of their differences along the coding
-  // order), which gives the distortion (and, in the paper profile, the rate).
-  double sigma = 0.0, shape = 0.0;
-  // Default profile: the GGD of the spatial prediction residuals, which gives
-  // the rate; 0 where the rate comes from (sigma, shape).
-  double rate_sigma = 0.0, rate_shape = 0.0;
-  float step = 0.0f;            // as coded (in the 'G' chunk, not in 'M')
-  double predicted_bits = 0.0;  // by the model at `step`, times `correction`
-  double correction = 1.0;      // of the subband's level: actual / modelled bits learnt before this GOF
-};
 
 // Exact size of the 'M' chunk (framing included) for a file's GOFs.
 uint64_t model_chunk_bytes(uint32_t gofs, uint32_t levels, bool rate_fits);

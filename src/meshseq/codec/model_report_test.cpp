@@ -27,13 +27,13 @@ StatusOr<EncodeResult> encode_sample(const EncoderOptions& o, std::vector<uint8_
 }
 
 std::vector<float> decode_all(const std::vector<uint8_t>& bytes) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  auto d = Decoder::open(bytes, {}, "t.msq");
   EXPECT_TRUE(d.ok()) << d.status().message();
   if (!d.ok()) return {};
-  const size_t stride = (*d)->info().floats_per_frame();
-  std::vector<float> all(stride * (*d)->info().frame_count);
-  for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-    EXPECT_TRUE((*d)->read_frame(k, std::span<float>(all).subspan(k * stride, stride)).ok());
+  const size_t stride = d->info().floats_per_frame();
+  std::vector<float> all(stride * d->info().frame_count);
+  for (uint32_t k = 0; k < d->info().frame_count; ++k) {
+    EXPECT_TRUE(d->read_frame(k, std::span<float>(all).subspan(k * stride, stride)).ok());
   }
   return all;
 }
@@ -59,24 +59,27 @@ TEST_P(SubbandReports, PredictedAndActualBitsPerSubband) {
   std::vector<uint8_t> bytes;
   auto r = encode_sample(o, &bytes);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  const uint32_t gofs = r->header.gof_count(), levels = r->header.levels;
+  const uint32_t gofs = r->header.gof_count, levels = r->header.levels;
   const size_t per_gof = 3 + 3 * size_t{levels};
-  ASSERT_EQ(r->subbands.size(), gofs * per_gof);
-  ASSERT_EQ(r->gof_steps.size(), gofs);
-  ASSERT_EQ(r->actual_bits.size(), gofs);
+  const BitReport& report = r->report;
+  ASSERT_EQ(report.model.size(), gofs * per_gof);
+  ASSERT_EQ(report.gofs.size(), gofs);
+  EXPECT_EQ(report.model_rate_fits, o.profile == Profile::kDefault);
   uint64_t actual_total = 0;
   double predicted_total = 0;
   for (uint32_t g = 0; g < gofs; ++g) {
-    ASSERT_EQ(r->actual_bits[g].size(), levels + 1u);
+    const GofReport& gof = report.gofs[g];
+    ASSERT_EQ(gof.hf_bytes.size(), levels);
     for (uint32_t level = 0; level <= levels; ++level) {
+      const uint64_t actual_bits = 8 * (level == 0 ? gof.lf_bytes : gof.hf_bytes[level - 1]);
       double predicted = 0;
       // A subband without coefficients (the LF of a short last GOF, whose
       // only LF frame, frame 0, the previous chunk carries) has sigma 0; it
       // codes nothing but the stream's flush.
-      const bool empty = r->actual_bits[g][level] < 200;
+      const bool empty = actual_bits < 200;
       int zero = 0;
       for (uint32_t axis = 0; axis < 3; ++axis) {
-        const SubbandReport& s = r->subbands[g * per_gof + (level == 0 ? axis : 3 + 3 * (level - 1) + axis)];
+        const SubbandReport& s = report.model[g * per_gof + (level == 0 ? axis : 3 + 3 * (level - 1) + axis)];
         EXPECT_EQ(s.gof, g);
         EXPECT_EQ(s.level, level);
         EXPECT_EQ(s.axis, axis);
@@ -91,7 +94,7 @@ TEST_P(SubbandReports, PredictedAndActualBitsPerSubband) {
         } else {
           EXPECT_EQ(s.rate_sigma, 0.0);
         }
-        EXPECT_EQ(s.step, level == 0 ? r->gof_steps[g].lf[axis] : r->gof_steps[g].hf[level - 1][axis]);
+        EXPECT_EQ(s.step, level == 0 ? gof.steps.lf[axis] : gof.steps.hf[level - 1][axis]);
         EXPECT_GT(s.correction, 0.0);
         EXPECT_GE(s.predicted_bits, 0.0);
         predicted += s.predicted_bits;
@@ -100,23 +103,23 @@ TEST_P(SubbandReports, PredictedAndActualBitsPerSubband) {
       if (zero) {
         EXPECT_TRUE(level == 0 && g + 1 == gofs);
       }
-      const double actual = static_cast<double>(r->actual_bits[g][level]);
+      const double actual = static_cast<double>(actual_bits);
       // Per stream: within a factor 3 where there is something to predict.
       if (actual > 2000) {
         EXPECT_GT(predicted, actual / 3) << "GOF " << g << " level " << level;
         EXPECT_LT(predicted, actual * 3) << "GOF " << g << " level " << level;
       }
       predicted_total += predicted;
-      actual_total += r->actual_bits[g][level];
+      actual_total += actual_bits;
     }
   }
-  uint64_t file_streams = r->bits.lf;
-  for (uint64_t b : r->bits.hf) file_streams += b;
+  uint64_t file_streams = report.parts.lf;
+  for (uint64_t b : report.parts.hf) file_streams += b;
   EXPECT_EQ(actual_total, file_streams);
   // The decoder's count of the same streams.
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  auto d = Decoder::open(bytes, {}, "t.msq");
   ASSERT_TRUE(d.ok());
-  auto fr = (*d)->report();
+  auto fr = d->report();
   ASSERT_TRUE(fr.ok());
   uint64_t decoder_streams = 0;
   for (const auto& gof : fr->gofs) {
@@ -143,11 +146,12 @@ TEST(SubbandReports, QualityModeHasStepsButNoModel) {
   std::vector<uint8_t> bytes;
   auto r = encode_sample(o, &bytes);
   ASSERT_TRUE(r.ok());
-  EXPECT_TRUE(r->subbands.empty());
-  ASSERT_EQ(r->gof_steps.size(), r->header.gof_count());
+  EXPECT_TRUE(r->report.model.empty());
+  EXPECT_FALSE(r->report.model_rate_fits);
+  ASSERT_EQ(r->report.gofs.size(), r->header.gof_count);
   const float step = r->header.bbox_diagonal * std::exp2f(-9.0f);
-  EXPECT_FLOAT_EQ(r->gof_steps[0].lf[0], step);
-  EXPECT_FLOAT_EQ(r->gof_steps[0].hf[2][1], step);
+  EXPECT_FLOAT_EQ(r->report.gofs[0].steps.lf[0], step);
+  EXPECT_FLOAT_EQ(r->report.gofs[0].steps.hf[2][1], step);
   // --keep-model needs a model.
   o.keep_model = true;
   EXPECT_FALSE(encode_sample(o, &bytes).ok());
@@ -165,15 +169,15 @@ TEST(ModelChunk, DecodersSkipIt) {
     std::vector<uint8_t> plain, kept;
     auto a = encode_sample(o, &plain);
     ASSERT_TRUE(a.ok());
-    EXPECT_EQ(a->bits.model, 0u);
+    EXPECT_EQ(a->report.parts.model, 0u);
     o.keep_model = true;
     CollectSink recon;
     auto b = encode_sample(o, &kept, &recon);
     ASSERT_TRUE(b.ok()) << b.status().message();
-    const uint64_t chunk = model_chunk_bytes(b->header.gof_count(), b->header.levels, profile == Profile::kDefault);
+    const uint64_t chunk = model_chunk_bytes(b->header.gof_count, b->header.levels, profile == Profile::kDefault);
     ASSERT_EQ(kept.size(), plain.size() + chunk);
-    EXPECT_EQ(b->bits.model, 8 * chunk);
-    EXPECT_EQ(b->bits.total(), 8 * kept.size());
+    EXPECT_EQ(b->report.parts.model, 8 * chunk);
+    EXPECT_EQ(b->report.parts.total(), 8 * kept.size());
     // Same bytes up to the index's end; the chunk; the same trailer.
     const size_t split = plain.size() - kTrailerBytes;
     EXPECT_TRUE(std::equal(plain.begin(), plain.begin() + static_cast<std::ptrdiff_t>(split), kept.begin()));
@@ -185,18 +189,19 @@ TEST(ModelChunk, DecodersSkipIt) {
     EXPECT_EQ(std::memcmp(from_kept.data(), recon.frames.data(), recon.frames.size() * sizeof(float)), 0);
     EXPECT_EQ(from_plain, from_kept);
 
-    auto d = Decoder::open(std::make_unique<MemoryByteSource>(kept, "t.msq"));
+    auto d = Decoder::open(kept, {}, "t.msq");
     ASSERT_TRUE(d.ok());
-    auto fr = (*d)->report();
+    auto fr = d->report();
     ASSERT_TRUE(fr.ok()) << fr.status().message();
-    EXPECT_EQ(fr->bits.model, 8 * chunk);
-    EXPECT_EQ(fr->bits.total(), 8 * kept.size());
-    EXPECT_EQ(fr->bits.header, b->bits.header);
-    auto model = parse_model(fr->model, b->header.gof_count(), b->header.levels);
-    ASSERT_TRUE(model.ok()) << model.status().message();
-    ASSERT_EQ(model->size(), b->subbands.size());
-    for (size_t i = 0; i < model->size(); ++i) {
-      const SubbandReport &x = (*model)[i], &y = b->subbands[i];
+    EXPECT_EQ(fr->parts.model, 8 * chunk);
+    EXPECT_EQ(fr->parts.total(), 8 * kept.size());
+    EXPECT_EQ(fr->parts.header, b->report.parts.header);
+    EXPECT_EQ(fr->model_rate_fits, b->report.model_rate_fits);
+    const std::vector<SubbandReport>& model = fr->model;
+    ASSERT_EQ(model.size(), b->report.model.size());
+    for (size_t i = 0; i < model.size(); ++i) {
+      const SubbandReport &x = model[i], &y = b->report.model[i];
+      EXPECT_EQ(x.step, y.step);
       EXPECT_EQ(x.gof, y.gof);
       EXPECT_EQ(x.level, y.level);
       EXPECT_EQ(x.axis, y.axis);
@@ -211,16 +216,16 @@ TEST(ModelChunk, DecodersSkipIt) {
     std::vector<uint8_t> damaged = kept;
     damaged[split + 20] ^= 0x40;
     EXPECT_EQ(decode_all(damaged), from_plain);
-    auto dd = Decoder::open(std::make_unique<MemoryByteSource>(damaged, "t.msq"));
+    auto dd = Decoder::open(damaged, {}, "t.msq");
     ASSERT_TRUE(dd.ok());
-    auto bad = (*dd)->report();
+    auto bad = dd->report();
     ASSERT_FALSE(bad.ok());
     EXPECT_NE(bad.status().message().find("CRC"), std::string::npos) << bad.status().message();
     // Bytes between the index and the trailer that are not one model chunk
     // are rejected as before.
     std::vector<uint8_t> wrong = kept;
     wrong[split + 1] ^= 1;  // its length
-    EXPECT_FALSE(Decoder::open(std::make_unique<MemoryByteSource>(wrong, "t.msq")).ok());
+    EXPECT_FALSE(Decoder::open(wrong, {}, "t.msq").ok());
   }
 }
 
@@ -235,8 +240,8 @@ TEST(ModelChunk, CountsInTheRateTarget) {
       std::vector<uint8_t> bytes;
       auto result = encode_sample(o, &bytes);
       ASSERT_TRUE(result.ok());
-      EXPECT_NEAR(result->bpvf(), r, 0.03 * r);
-      EXPECT_EQ(8 * bytes.size(), result->bits.total());
+      EXPECT_NEAR(result->bpvf, r, 0.03 * r);
+      EXPECT_EQ(8 * bytes.size(), result->report.parts.total());
     }
   }
 }

@@ -26,10 +26,10 @@ StatusOr<EncodeResult> encode_sample(const EncoderOptions& o, std::vector<uint8_
 // KG error of decoding `bytes` against the sample (independent of the
 // encoder's own figure).
 double decoded_kg(const std::vector<uint8_t>& bytes) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  auto d = Decoder::open(bytes, {}, "t.msq");
   EXPECT_TRUE(d.ok());
   auto ref = make_memory_source(sample());
-  auto m = compare_sequences(*ref, **d);
+  auto m = compare_sequences(*ref, *d);
   EXPECT_TRUE(m.ok());
   return m->kg_error_percent;
 }
@@ -46,7 +46,7 @@ TEST_P(RateTarget, FileSizeLandsWithinThreePercentOfTheTargetRate) {
     ASSERT_TRUE(result.ok()) << result.status().message();
     const double bpvf = 8.0 * bytes.size() / (double(sample().info.vertex_count) * sample().info.frame_count);
     EXPECT_NEAR(bpvf, r, 0.03 * r) << "target " << r;
-    EXPECT_DOUBLE_EQ(bpvf, result->bpvf());
+    EXPECT_DOUBLE_EQ(bpvf, result->bpvf);
   }
 }
 
@@ -68,16 +68,16 @@ TEST_P(RateTarget, EitherRatePlanMeetsTheTargets) {
   for (double r : {1.0, 4.0}) {
     EncoderOptions o;
     o.profile = GetParam();
-    o.two_pass = GetParam() == Profile::kPaper;
+    o.rate_plan = GetParam() == Profile::kPaper ? RatePlan::kSequence : RatePlan::kGof;
     o.target_bpvf = r;
     std::vector<uint8_t> bytes;
     auto result = encode_sample(o, &bytes);
     ASSERT_TRUE(result.ok()) << result.status().message();
-    EXPECT_NEAR(result->bpvf(), r, 0.03 * r) << "target " << r;
+    EXPECT_NEAR(result->bpvf, r, 0.03 * r) << "target " << r;
   }
   EncoderOptions o;
   o.profile = GetParam();
-  o.two_pass = GetParam() == Profile::kPaper;
+  o.rate_plan = GetParam() == Profile::kPaper ? RatePlan::kSequence : RatePlan::kGof;
   o.target_kg = 0.5;
   std::vector<uint8_t> bytes;
   auto result = encode_sample(o, &bytes);
@@ -114,10 +114,11 @@ TEST_P(RateTarget, AnUnreachableLastGofDoesNotSpendWithoutLimit) {
     auto r = encode_memory(*src, &bytes, o);
     ASSERT_TRUE(r.ok()) << r.status().message();
     std::vector<double> per_frame;
-    for (size_t g = 0; g < r->actual_bits.size(); ++g) {
-      double bits = 0;
-      for (uint64_t b : r->actual_bits[g]) bits += static_cast<double>(b);
-      per_frame.push_back(bits / (g + 1 < r->actual_bits.size() ? 32.0 : 15.0));
+    const std::vector<GofReport>& gofs = r->report.gofs;
+    for (size_t g = 0; g < gofs.size(); ++g) {
+      double bits = 8.0 * static_cast<double>(gofs[g].lf_bytes);
+      for (uint64_t b : gofs[g].hf_bytes) bits += 8.0 * static_cast<double>(b);
+      per_frame.push_back(bits / (g + 1 < gofs.size() ? 32.0 : 15.0));
     }
     EXPECT_LT(per_frame.back(), 2.0 * std::max(per_frame[0], per_frame[1])) << "target " << e;
   }
@@ -141,11 +142,11 @@ TEST(Allocation, BeatsTheBestUniformStepAtEqualRate) {
       u.quality = 0.5 * (lo + hi);
       auto uniform = encode_sample(u, &bytes);
       ASSERT_TRUE(uniform.ok());
-      (uniform->bpvf() > allocated->bpvf() ? hi : lo) = u.quality;
+      (uniform->bpvf > allocated->bpvf ? hi : lo) = u.quality;
       kg_uniform = uniform->error.kg_error_percent;
-      bpvf_uniform = uniform->bpvf();
+      bpvf_uniform = uniform->bpvf;
     }
-    EXPECT_NEAR(bpvf_uniform, allocated->bpvf(), 0.02 * r);
+    EXPECT_NEAR(bpvf_uniform, allocated->bpvf, 0.02 * r);
     EXPECT_LT(allocated->error.kg_error_percent, kg_uniform) << "rate " << r;
   }
 }

@@ -25,13 +25,13 @@ std::vector<float> round_trip(const Sequence& s, const EncoderOptions& o) {
   CollectSink recon;
   auto r = encode_memory(*src, &bytes, o, &recon);
   EXPECT_TRUE(r.ok()) << r.status().message();
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  auto d = Decoder::open(bytes, {}, "t.msq");
   EXPECT_TRUE(d.ok()) << d.status().message();
   if (!r.ok() || !d.ok()) return {};
   const size_t stride = s.info.floats_per_frame();
   std::vector<float> out(stride * s.info.frame_count);
   for (uint32_t k = 0; k < s.info.frame_count; ++k) {
-    Status st = (*d)->read_frame(k, std::span<float>(out).subspan(k * stride, stride));
+    Status st = d->read_frame(k, std::span<float>(out).subspan(k * stride, stride));
     EXPECT_TRUE(st.ok()) << st.message();
   }
   EXPECT_EQ(recon.frames.size(), out.size());
@@ -84,9 +84,9 @@ TEST(Robustness, SpatialResidualsBeyond2To20RoundTrip) {
 
 // Every step of a file is a positive number the decoder accepts (<= 2^80).
 void expect_valid_steps(const std::vector<uint8_t>& bytes) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  auto d = Decoder::open(bytes, {}, "t.msq");
   ASSERT_TRUE(d.ok()) << d.status().message();
-  auto r = (*d)->report();
+  auto r = d->report();
   ASSERT_TRUE(r.ok()) << r.status().message();
   for (const auto& g : r->gofs) {
     for (float s : g.steps.lf) EXPECT_TRUE(std::isfinite(s) && s > 0 && s <= kMaxStep) << s;
@@ -168,7 +168,7 @@ TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
     o.levels = 2;
     o.clusters = 7;
     o.compensation = false;
-    o.two_pass = false;
+    o.rate_plan = RatePlan::kGof;
     o.target_kg = 0.08;
     expect_valid_steps(encode_bytes(s, o));
   }
@@ -294,7 +294,7 @@ TEST(Robustness, FailedAllocationsAreStatusesNotExceptions) {
   const std::vector<uint8_t> bytes = encode_bytes(s, o);
   // Open fails at its first read, and at its third.
   for (int fail_after : {0, 2}) {
-    auto d = Decoder::open(std::make_unique<FlakyByteSource>(bytes, fail_after));
+    auto d = Decoder::Impl::open(std::make_unique<FlakyByteSource>(bytes, fail_after), {});
     ASSERT_FALSE(d.ok());
     EXPECT_EQ(d.status().code(), StatusCode::kOutOfMemory);
     EXPECT_EQ(d.status().message(), "flaky.msq: out of memory");
@@ -303,18 +303,18 @@ TEST(Robustness, FailedAllocationsAreStatusesNotExceptions) {
   // gives the same frames as a fresh decoder.
   int reads_to_open = 0;
   for (;; ++reads_to_open) {
-    if (Decoder::open(std::make_unique<FlakyByteSource>(bytes, reads_to_open)).ok()) break;
+    if (Decoder::Impl::open(std::make_unique<FlakyByteSource>(bytes, reads_to_open), {}).ok()) break;
   }
-  auto d = Decoder::open(std::make_unique<FlakyByteSource>(bytes, reads_to_open));
+  auto d = Decoder::Impl::open(std::make_unique<FlakyByteSource>(bytes, reads_to_open), {});
   ASSERT_TRUE(d.ok());
   std::vector<float> frame(s.info.floats_per_frame());
   Status st = (*d)->read_frame(5, frame);
   EXPECT_EQ(st.code(), StatusCode::kOutOfMemory) << st.message();
   ASSERT_TRUE((*d)->read_frame(5, frame).ok());
-  auto fresh = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "t.msq"));
+  auto fresh = Decoder::open(bytes, {}, "t.msq");
   ASSERT_TRUE(fresh.ok());
   std::vector<float> expected(s.info.floats_per_frame());
-  ASSERT_TRUE((*fresh)->read_frame(5, expected).ok());
+  ASSERT_TRUE(fresh->read_frame(5, expected).ok());
   EXPECT_EQ(frame, expected);
 
   // The encoder, copy_frames and read_all.

@@ -10,7 +10,8 @@
 
 namespace meshseq {
 
-bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs) {
+bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs,
+             [[maybe_unused]] unsigned max_threads) {
   std::atomic<bool> ok{true};
   std::vector<size_t> order(tasks.size());
   std::iota(order.begin(), order.end(), size_t{0});
@@ -18,7 +19,8 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
     std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return costs[a] > costs[b]; });
   }
 #if !defined(__EMSCRIPTEN__)
-  const size_t threads = std::min<size_t>(tasks.size(), std::max(1u, std::thread::hardware_concurrency()));
+  const unsigned cores = max_threads ? max_threads : std::thread::hardware_concurrency();
+  const size_t threads = std::min<size_t>(tasks.size(), std::max(1u, cores));
   if (threads > 1) {
     // Workers take tasks in order from a shared counter.
     std::atomic<size_t> next{0};

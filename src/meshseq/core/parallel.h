@@ -16,8 +16,9 @@ namespace meshseq {
 // Runs every task and returns whether all returned true. Tasks must not
 // share mutable state. With `costs` (one estimate per task), the costliest
 // start first: the longest-processing-time-first rule, which keeps the
-// threads' loads even when the tasks differ in size.
-bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs = {});
+// threads' loads even when the tasks differ in size. `threads`: at most that
+// many threads, the caller's included (0: one per core; 1: the caller alone).
+bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs = {}, unsigned threads = 0);
 
 // Long-lived worker threads that run submitted jobs in submission order (the
 // decoder's pipeline across GOFs). Jobs must not throw. The destructor drops

@@ -1,4 +1,6 @@
-// Status and StatusOr: how every layer of meshseq reports failure.
+// Status and StatusOr (defined in the public header, meshseq/meshseq.h): how
+// every layer of meshseq reports failure, and the internal helpers that make
+// them.
 //
 // No exception crosses the library API. A failing function returns a Status
 // with a code (what kind of failure, so callers can branch) and one human
@@ -9,56 +11,14 @@
 
 #include <fmt/format.h>
 
-#include <cassert>
 #include <new>
-#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
+#include "meshseq/meshseq.h"
+
 namespace meshseq {
-
-enum class StatusCode {
-  kOk = 0,
-  kInvalidArgument,  // the caller asked for something impossible (usage)
-  kIoError,          // open/read/write/rename failed
-  kCorrupt,          // the input's bytes are not a valid file of the format
-  kTruncated,        // the input ends early
-  kUnsupported,      // valid but not handled (version, feature)
-  kLimitExceeded,    // valid but beyond a documented decoder limit
-  kOutOfMemory,      // within the limits, but memory could not be had
-  kInternal,         // a bug in meshseq
-};
-
-const char* status_code_name(StatusCode code);
-
-class [[nodiscard]] Status {
- public:
-  Status() = default;  // ok
-  Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {
-    assert(code != StatusCode::kOk);
-  }
-
-  static Status ok_status() { return Status(); }
-
-  bool ok() const { return code_ == StatusCode::kOk; }
-  StatusCode code() const { return code_; }
-  const std::string& message() const { return message_; }
-
-  // Prepends "prefix: " to the message (no-op on success).
-  Status context(std::string_view prefix) && {
-    if (!ok()) message_ = fmt::format("{}: {}", prefix, message_);
-    return std::move(*this);
-  }
-  Status context(std::string_view prefix) const& {
-    Status copy = *this;
-    return std::move(copy).context(prefix);
-  }
-
- private:
-  StatusCode code_ = StatusCode::kOk;
-  std::string message_;
-};
 
 // Shorthands: return Corrupt("bad magic {:08x}", m);
 template <typename... Args>
@@ -78,42 +38,6 @@ MESHSEQ_DEFINE_STATUS_MAKER(Unsupported, kUnsupported)
 MESHSEQ_DEFINE_STATUS_MAKER(LimitExceeded, kLimitExceeded)
 MESHSEQ_DEFINE_STATUS_MAKER(Internal, kInternal)
 #undef MESHSEQ_DEFINE_STATUS_MAKER
-
-template <typename T>
-class [[nodiscard]] StatusOr {
- public:
-  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
-  StatusOr(Status status) : status_(std::move(status)) {  // NOLINT
-    assert(!status_.ok());
-    if (status_.ok()) status_ = Status(StatusCode::kInternal, "StatusOr built from an ok Status");
-  }
-
-  bool ok() const { return status_.ok(); }
-  const Status& status() const { return status_; }
-  Status take_status() && { return std::move(status_); }
-
-  T& value() & {
-    assert(ok());
-    return *value_;
-  }
-  const T& value() const& {
-    assert(ok());
-    return *value_;
-  }
-  T&& value() && {
-    assert(ok());
-    return std::move(*value_);
-  }
-  T* operator->() { return &value(); }
-  const T* operator->() const { return &value(); }
-  T& operator*() & { return value(); }
-  const T& operator*() const& { return value(); }
-  T&& operator*() && { return std::move(*this).value(); }
-
- private:
-  Status status_;
-  std::optional<T> value_;
-};
 
 // The library's API boundary: runs `body` (returning Status or StatusOr<T>)
 // and turns an allocation that failed into a kOutOfMemory Status naming

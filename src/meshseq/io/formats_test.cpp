@@ -6,7 +6,7 @@
 
 #include <filesystem>
 
-#include "meshseq/codec/encoder.h"
+#include "meshseq/meshseq.h"
 #include "meshseq/testing/testing.h"
 
 namespace meshseq::io {
@@ -51,7 +51,7 @@ TEST(Formats, MsqReadsThroughTheDecoderAndIsWrittenOnlyByEncode) {
   EXPECT_EQ(missing.status().code(), StatusCode::kIoError);
   Sequence s = testing::make_wave_sequence(4, 3, 5);
   auto memory = make_memory_source(s);
-  ASSERT_TRUE(codec::encode_file(*memory, dir.file("a.msq"), false, {}).ok());
+  ASSERT_TRUE(encode_file(*memory, {}, dir.file("a.msq")).ok());
   auto source = open_source(dir.file("a.msq"));
   ASSERT_TRUE(source.ok()) << source.status().message();
   EXPECT_EQ((*source)->info().frame_count, 5u);
