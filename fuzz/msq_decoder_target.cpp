@@ -4,7 +4,7 @@
 
 #include "fuzz_common.h"
 #include "fuzz_targets.h"
-#include "meshseq/codec/container.h"
+#include "meshseq/codec/format/container.h"
 #include "meshseq/core/crc32.h"
 #include "meshseq/core/sequence.h"
 #include "meshseq/meshseq.h"

@@ -6,9 +6,12 @@ target_sources(meshseq_dec PRIVATE
   coefficient_coder.cpp
   coding_graph.cpp
   spatial_coder.cpp
-  container.cpp
-  model_chunk.cpp
+  format/container.cpp
+  format/gof_chunk.cpp
+  format/model_chunk.cpp
+  quantization.cpp
   gof_coder.cpp
+  reconstruction.cpp
   decoder.cpp
 )
 # Encoder only.

@@ -4,9 +4,9 @@
 #include <cstring>
 #include <numeric>
 
-#include "meshseq/codec/container.h"
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
+#include "meshseq/codec/format/container.h"
 #include "meshseq/core/crc32.h"
 #include "meshseq/sample/sample.h"
 #include "meshseq/testing/testing.h"

@@ -163,4 +163,18 @@ void add_neighbourhoods(const Connectivity& c, const std::vector<uint32_t>& off,
 
 }  // namespace
 
+CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& connectivity,
+                             std::span<const uint32_t> traversal) {
+  const bool in_traversal = header.traversal_order && traversal.size() == header.vertex_count;
+  if (header.profile == Profile::kPaper) {
+    CodingGraph g = make_index_graph(header.vertex_count);
+    if (in_traversal) {
+      g.order.assign(traversal.begin(), traversal.end());
+      for (uint32_t j = 0; j < g.order.size(); ++j) g.position[g.order[j]] = j;
+    }
+    return g;
+  }
+  return in_traversal ? make_graph_in_order(connectivity, traversal) : make_breadth_first_graph(connectivity);
+}
+
 }  // namespace meshseq::codec

@@ -15,6 +15,7 @@
 #include <span>
 #include <vector>
 
+#include "meshseq/codec/format/container.h"
 #include "meshseq/core/sequence.h"
 
 namespace meshseq::codec {
@@ -47,5 +48,13 @@ CodingGraph make_breadth_first_graph(const Connectivity& c);
 // The same for a given order (a permutation of the vertices), e.g. the
 // Touma-Gotsman traversal's.
 CodingGraph make_graph_in_order(const Connectivity& c, std::span<const uint32_t> order);
+
+// The coding graph of a file. Order: the connectivity coder's traversal when
+// the header says so (and the coder has one), else the vertex index order
+// (paper profile) or breadth-first over the connectivity (default profile).
+// The default profile adds the causal neighbours its spatial coder predicts
+// from. `traversal`: Decoded::traversal_order of the decoded connectivity.
+CodingGraph coding_graph_for(const FileHeader& header, const Connectivity& connectivity,
+                             std::span<const uint32_t> traversal);
 
 }  // namespace meshseq::codec

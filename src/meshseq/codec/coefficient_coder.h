@@ -39,12 +39,10 @@
 #include <vector>
 
 #include "meshseq/codec/gof_layout.h"
+#include "meshseq/codec/quantization.h"
 #include "meshseq/entropy/range_coder.h"
 
 namespace meshseq::codec {
-
-// Largest |quantized value| a decoder accepts (larger means corrupt data).
-inline constexpr int32_t kMaxQuantized = 1 << 28;
 
 // q: quantized coefficients of the GOF buffer, frame-major, stride 3V.
 // order: coding order of the vertices (a permutation of 0..V-1).

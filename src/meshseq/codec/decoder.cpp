@@ -5,7 +5,9 @@
 #include <numeric>
 #include <thread>
 
-#include "meshseq/codec/model_chunk.h"
+#include "meshseq/codec/format/model_chunk.h"
+#include "meshseq/codec/quantization.h"
+#include "meshseq/codec/reconstruction.h"
 #include "meshseq/connectivity/connectivity_coder.h"
 #include "meshseq/core/file.h"
 
@@ -48,10 +50,7 @@ namespace {
 // Frame 0 of the next GOF as it decodes: the look-ahead LF values of `p`.
 std::vector<float> lookahead_frame(const GofPayload& p, size_t stride, int shift) {
   std::vector<float> out(stride);
-  const int32_t* q = p.q.data() + size_t{p.frames} * stride;
-  for (size_t i = 0; i < stride; i += 3) {
-    for (size_t a = 0; a < 3; ++a) out[i + a] = dequantize(q[i + a], p.steps.lf[a], shift);
-  }
+  dequantize_frame(p.q.data() + size_t{p.frames} * stride, stride, p.steps.lf, shift, out.data());
   return out;
 }
 }  // namespace
@@ -73,81 +72,23 @@ StatusOr<std::unique_ptr<Decoder::Impl>> Decoder::Impl::open_unguarded(std::uniq
   d->limits_ = limits;
   const ByteSource& src = *source;
   const std::string& name = src.name();
-  if (src.size() < kPreambleBytes + kTrailerBytes) {
-    return Truncated("{}: {} bytes is too short for a .msq file", name, src.size());
-  }
-  uint8_t pre[kPreambleBytes];
-  MESHSEQ_RETURN_IF_ERROR(src.read_at(0, pre));
-  if (!std::equal(kMagic.begin(), kMagic.end(), pre)) {
-    return Corrupt("{}: not a .msq file (bad magic at offset 0)", name);
-  }
-  d->version_ = static_cast<uint16_t>(pre[8] | pre[9] << 8);
-  if (d->version_ != kFormatVersion) {
-    return Unsupported("{}: format version {} (offset 8), this decoder reads version {}", name, d->version_,
-                       kFormatVersion);
-  }
-  std::vector<uint8_t> payload;
-  uint64_t next = 0;
-  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, kPreambleBytes, ChunkType::kHeader, &payload, &next));
-  auto header = parse_header(payload, limits);
-  if (!header.ok()) return std::move(header).take_status().context(fmt::format("{}: offset {}", name, kPreambleBytes));
-  d->header_ = *header;
-  const uint64_t connectivity_offset = next;
-  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, connectivity_offset, ChunkType::kConnectivity, &payload, &next));
+  MESHSEQ_ASSIGN_OR_RETURN(FileHead head, read_head(src, limits));
+  d->header_ = head.header;
+  d->version_ = head.version;
   meshseq::connectivity::DecodeLimits climits;
   climits.max_vertices = limits.max_vertices;
-  auto conn = meshseq::connectivity::decode(payload, d->header_.vertex_count, climits);
+  auto conn = meshseq::connectivity::decode(head.connectivity, d->header_.vertex_count, climits);
   if (!conn.ok()) {
-    return std::move(conn).take_status().context(fmt::format("{}: offset {}", name, connectivity_offset));
+    return std::move(conn).take_status().context(fmt::format("{}: offset {}", name, head.connectivity_offset));
   }
   d->connectivity_ = std::move(conn->connectivity);
-  d->connectivity_method_ = payload.empty() ? 0 : payload[0];
-  d->connectivity_bytes_ = payload.size();
+  d->connectivity_bytes_ = head.connectivity.size();
   d->permutation_bytes_ = conn->permutation_bytes;
   if (d->connectivity_.triangles.size() != d->header_.face_count) {
-    return Corrupt("{}: offset {}: connectivity has {} faces, the header says {}", name, connectivity_offset,
+    return Corrupt("{}: offset {}: connectivity has {} faces, the header says {}", name, head.connectivity_offset,
                    d->connectivity_.triangles.size(), d->header_.face_count);
   }
-  const uint64_t first_gof = next;
-
-  // Trailer and index.
-  uint8_t trailer[kTrailerBytes];
-  const uint64_t trailer_offset = src.size() - kTrailerBytes;
-  MESHSEQ_RETURN_IF_ERROR(src.read_at(trailer_offset, trailer));
-  if (!std::equal(kTrailerMagic.begin(), kTrailerMagic.end(), trailer + 8)) {
-    return Truncated("{}: no index trailer at offset {} (the file is truncated or was not finished)", name,
-                     trailer_offset);
-  }
-  uint64_t index_offset = 0;
-  std::memcpy(&index_offset, trailer, 8);
-  if constexpr (std::endian::native == std::endian::big) index_offset = byteswap_value(index_offset);
-  if (index_offset < first_gof || index_offset >= trailer_offset) {
-    return Corrupt("{}: offset {}: index offset {} is outside the file", name, trailer_offset, index_offset);
-  }
-  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, index_offset, ChunkType::kIndex, &payload, &next));
-  // The optional 'M' chunk (encode --keep-model) is skipped: only its
-  // framing is checked here, its payload is for `info` (report()).
-  uint8_t model_head[5];
-  if (next != trailer_offset && trailer_offset - next >= kChunkOverhead && src.read_at(next, model_head).ok() &&
-      model_head[0] == static_cast<uint8_t>(ChunkType::kModel)) {
-    uint32_t length = 0;
-    std::memcpy(&length, model_head + 1, 4);
-    if constexpr (std::endian::native == std::endian::big) length = byteswap_value(length);
-    if (length == trailer_offset - next - kChunkOverhead) d->model_offset_ = next, next = trailer_offset;
-  }
-  if (next != trailer_offset) {
-    return Corrupt("{}: offset {}: {} unexpected bytes between the index and the trailer", name, next,
-                   trailer_offset - next);
-  }
-  auto offsets = parse_index(payload, d->header_.gof_count(), index_offset);
-  if (!offsets.ok()) return std::move(offsets).take_status().context(fmt::format("{}: offset {}", name, index_offset));
-  d->gof_offsets_ = std::move(*offsets);
-  if (d->gof_offsets_.empty() || d->gof_offsets_.front() != first_gof) {
-    return Corrupt("{}: offset {}: the index does not start at the first GOF chunk ({})", name, index_offset,
-                   first_gof);
-  }
-  d->index_offset_ = index_offset;
-
+  MESHSEQ_ASSIGN_OR_RETURN(d->tail_, read_tail(src, head));
   d->public_header_ = public_header(d->header_, d->version_);
   d->info_.frame_count = d->header_.frame_count;
   d->info_.vertex_count = d->header_.vertex_count;
@@ -160,13 +101,7 @@ StatusOr<std::unique_ptr<Decoder::Impl>> Decoder::Impl::open_unguarded(std::uniq
 
 StatusOr<std::vector<uint8_t>> Decoder::Impl::read_gof_chunk(uint32_t g, std::vector<uint8_t> buffer) const {
   std::vector<uint8_t> payload = std::move(buffer);
-  uint64_t next = 0;
-  MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, gof_offsets_[g], ChunkType::kGof, &payload, &next));
-  const uint64_t expected_end = g + 1 < gof_offsets_.size() ? gof_offsets_[g + 1] : index_offset_;
-  if (next != expected_end) {
-    return Corrupt("{}: offset {}: GOF {} chunk ends at {}, the index says {}", source_->name(), gof_offsets_[g], g,
-                   next, expected_end);
-  }
+  MESHSEQ_RETURN_IF_ERROR(codec::read_gof_chunk(*source_, tail_, g, &payload));
   return payload;
 }
 
@@ -211,11 +146,7 @@ Status Decoder::Impl::prepare_first_frame(uint32_t g) {
                                 known ? std::span<const float>(first_frame_) : std::span<const float>(),
                                 DecodeDepth::kLowFrequency, limits_.threads);
     if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {}", source_->name(), h));
-    const int32_t* q = p->q.data() + size_t{p->frames} * stride;
-    first_frame_.resize(stride);
-    for (size_t i = 0; i < stride; i += 3) {
-      for (size_t a = 0; a < 3; ++a) first_frame_[i + a] = dequantize(q[i + a], p->steps.lf[a], value_shift(header_));
-    }
+    first_frame_ = lookahead_frame(*p, stride, value_shift(header_));
     first_frame_for_ = h + 1;
   }
   return {};
@@ -373,8 +304,8 @@ std::shared_ptr<Decoder::Impl::Pending> Decoder::Impl::start_pending(uint32_t g,
   auto d = start_gof_decoding(p->bytes, header_, g, labels_before, graph_, DecodeDepth::kAll, std::move(spare_q_));
   spare_q_.clear();
   if (!d.ok()) {
-    p->status =
-        std::move(d).take_status().context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+    p->status = std::move(d).take_status().context(
+        fmt::format("{}: GOF {} (offset {})", source_->name(), g, tail_.gof_offsets[g]));
     return p;
   }
   p->decoding = std::move(*d);
@@ -476,7 +407,7 @@ StatusOr<std::span<const float>> Decoder::Impl::decode_gof_pipelined(uint32_t g)
     return Status(StatusCode::kOutOfMemory, fmt::format("{}: GOF {}: out of memory", source_->name(), g));
   if (Status s = p->decoding->status(); !s.ok()) {
     cancel_pipeline();
-    return s.context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+    return s.context(fmt::format("{}: GOF {} (offset {})", source_->name(), g, tail_.gof_offsets[g]));
   }
   labels_ = p->labels;
   labels_for_ = g;
@@ -527,7 +458,7 @@ StatusOr<std::span<const float>> Decoder::Impl::decode_gof_unguarded(uint32_t g)
                                 DecodeDepth::kAll, limits_.threads);
     if (!p.ok())
       return std::move(p).take_status().context(
-          fmt::format("{}: GOF {} (offset {})", source_->name(), g, gof_offsets_[g]));
+          fmt::format("{}: GOF {} (offset {})", source_->name(), g, tail_.gof_offsets[g]));
     if (p->cluster_mode == ClusterMode::kNew) labels_ = std::move(p->labels);
     if (p->cluster_mode == ClusterMode::kSingle) labels_.clear();
     labels_for_ = g;
@@ -591,10 +522,10 @@ StatusOr<BitReport> Decoder::Impl::report_unguarded() const {
     for (size_t j = 0; j < gof.hf_bytes.size(); ++j) bits.hf[j] += 8 * gof.hf_bytes[j];
     r.gofs.push_back(std::move(gof));
   }
-  if (model_offset_ != 0) {
+  if (tail_.model_offset != 0) {
     std::vector<uint8_t> payload;
     uint64_t next = 0;
-    MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, model_offset_, ChunkType::kModel, &payload, &next));
+    MESHSEQ_RETURN_IF_ERROR(read_chunk(*source_, tail_.model_offset, ChunkType::kModel, &payload, &next));
     bits.model = 8 * (payload.size() + kChunkOverhead);
     auto model = parse_model(payload, gof_count(), header_.levels);
     if (!model.ok()) return std::move(model).take_status().context(source_->name());

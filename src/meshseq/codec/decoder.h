@@ -88,12 +88,9 @@ struct Decoder::Impl {
   uint16_t version_ = 0;
   SequenceInfo info_;
   Connectivity connectivity_;
-  uint32_t connectivity_method_ = 0;
   uint64_t connectivity_bytes_ = 0;
   uint64_t permutation_bytes_ = 0;
-  std::vector<uint64_t> gof_offsets_;
-  uint64_t index_offset_ = 0;
-  uint64_t model_offset_ = 0;  // of the optional 'M' chunk, 0 without one
+  codec::FileTail tail_;  // where the chunks are
   codec::CodingGraph graph_;
 
   // State of the GOF decoded last.

@@ -9,17 +9,11 @@
 #include "meshseq/codec/coefficient_coder.h"
 #include "meshseq/codec/enc_clusters.h"
 #include "meshseq/codec/lifting.h"
+#include "meshseq/codec/quantization.h"
+#include "meshseq/codec/reconstruction.h"
 #include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {
-namespace {
-
-inline int32_t quantize_value(float v, float step) {
-  const double k = std::nearbyint(static_cast<double>(v) / static_cast<double>(step));
-  return static_cast<int32_t>(std::clamp(k, -static_cast<double>(kMaxQuantized), static_cast<double>(kMaxQuantized)));
-}
-
-}  // namespace
 
 GofEncoder::GofEncoder(const FileHeader& header, const Connectivity& connectivity, std::span<const uint32_t> traversal,
                        double quality, unsigned threads)
@@ -146,43 +140,22 @@ void GofEncoder::set_uniform_steps(GofPayload& g) const {
   g.steps.hf.assign(h_.levels, {step, step, step});
 }
 
-// The decoder's range for quantized values is +-kMaxQuantized (paper) or
-// +-kMaxSpatialValue in 1/16 steps (default); a value beyond it would be
-// clamped, silently wrong. So no step is finer than the largest magnitude of
-// its subband allows (with a factor 2 to spare: LF differences of the paper
-// profile span twice the values, DPCM rounds around predictions), which only
-// binds for degenerate input (a first frame of one point, a mesh far from the
-// origin for its size) or --quality near its maximum. A step that is not a
-// positive number (an unreachable rate target drives the allocation to
-// infinity) becomes one that codes the subband as zeros.
+// A step too fine for the decoder's value range (the quantized values
+// would be clamped, silently wrong), or not a positive number (an
+// unreachable rate target drives the allocation to infinity) is made usable
+// (quantization.h, bound_step()).
 void GofEncoder::bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const {
-  const double range =
-      h_.profile == Profile::kPaper ? kMaxQuantized / 2.0 : static_cast<double>(kMaxSpatialValue / kFractionOne) / 2.0;
-  auto bound = [&](float& step, const std::vector<const float*>& frames, size_t axis) {
-    double peak = 0.0;
-    for (const float* f : frames) {
-      for (size_t i = axis; i < stride_; i += 3) peak = std::max(peak, std::fabs(double{f[i]}));
-    }
-    const double lo = peak / range;
-    double s = step;
-    if (!(s >= lo)) s = lo;
-    if (!(s <= std::numeric_limits<float>::max())) s = std::max(2.0 * peak, lo);
-    // The decoder's largest step (the subband is all zeros long before).
-    s = std::min(s, double{kMaxStep});
-    step = s > 0.0 ? static_cast<float>(s) : 1.0f;
-    if (static_cast<double>(step) < lo) step = std::nextafter(step, std::numeric_limits<float>::infinity());
-  };
   std::vector<const float*> lf;
   for (uint32_t t : chunk_lf_frames(layout, g.index == 0)) {
     lf.push_back(t == layout.frames ? carry.original.data() : coefficients_.data() + size_t{t} * stride_);
   }
   // The default profile's first LF frame refers to frame 0 on the LF grid.
   if (h_.profile != Profile::kPaper && g.index > 0) lf.push_back(carry.reconstructed.data());
-  for (size_t a = 0; a < 3; ++a) bound(g.steps.lf[a], lf, a);
+  for (size_t a = 0; a < 3; ++a) bound_step(g.steps.lf[a], lf, stride_, a, h_.profile);
   for (uint32_t j = 1; j <= layout.levels; ++j) {
     std::vector<const float*> hf;
     for (const HfFrame& f : layout.hf[j - 1]) hf.push_back(coefficients_.data() + size_t{f.t} * stride_);
-    for (size_t a = 0; a < 3; ++a) bound(g.steps.hf[j - 1][a], hf, a);
+    for (size_t a = 0; a < 3; ++a) bound_step(g.steps.hf[j - 1][a], hf, stride_, a, h_.profile);
   }
 }
 
@@ -197,7 +170,7 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
   }
   g.q.assign((size_t{layout.frames} + 1) * stride_, 0);
   const std::vector<int32_t> reference =
-      g.index == 0 ? std::vector<int32_t>() : lf_reference(carry.reconstructed, g.steps.lf);
+      g.index == 0 ? std::vector<int32_t>() : to_fixed_point(carry.reconstructed, g.steps.lf);
   // Each stream's DPCM is independent of the others: at once.
   g.predictors.assign(size_t{layout.frames} + 1, Predictors{});
   std::vector<std::vector<SpatialFrame>> streams;
@@ -271,10 +244,7 @@ void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, HugeVector<f
 
 void GofEncoder::quantize_frame(GofPayload& g, std::span<const float> values, uint32_t t,
                                 const std::array<float, 3>& step) const {
-  int32_t* q = g.q.data() + size_t{t} * stride_;
-  for (size_t i = 0; i < stride_; i += 3) {
-    for (size_t a = 0; a < 3; ++a) q[i + a] = quantize_value(values[i + a], step[a]);
-  }
+  codec::quantize_frame(values, step, g.q.data() + size_t{t} * stride_);
 }
 
 std::span<const float> GofEncoder::frame(const HugeVector<float>& frames, uint32_t t) const {

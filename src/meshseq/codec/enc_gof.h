@@ -7,8 +7,8 @@
 #include <span>
 #include <vector>
 
-#include "meshseq/codec/container.h"
 #include "meshseq/codec/enc_allocation.h"
+#include "meshseq/codec/format/container.h"
 #include "meshseq/codec/gof_coder.h"
 
 namespace meshseq::codec {

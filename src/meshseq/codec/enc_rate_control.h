@@ -30,8 +30,8 @@
 #include <optional>
 #include <vector>
 
-#include "meshseq/codec/container.h"
 #include "meshseq/codec/enc_allocation.h"
+#include "meshseq/codec/format/container.h"
 
 namespace meshseq::codec {
 

@@ -6,8 +6,9 @@
 
 #include "meshseq/codec/enc_gof.h"
 #include "meshseq/codec/enc_rate_control.h"
+#include "meshseq/codec/format/model_chunk.h"
 #include "meshseq/codec/gof_coder.h"
-#include "meshseq/codec/model_chunk.h"
+#include "meshseq/codec/quantization.h"
 #include "meshseq/core/file.h"
 #include "meshseq/metrics/metrics.h"
 
@@ -37,7 +38,7 @@ class PermutedSource final : public FrameSource {
 };
 
 // The source's frames, refused (LimitExceeded) when a coordinate is beyond
-// the codec's range, +-kMaxCoordinate (gof_coder.h).
+// the codec's range, +-kMaxCoordinate (quantization.h).
 class RangeCheckedSource final : public FrameSource {
  public:
   explicit RangeCheckedSource(FrameSource& source) : source_(source) {}
@@ -237,18 +238,12 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
                       decoded_conn->traversal_order.size() == info.vertex_count;
 
   EncodeResult result;
-  ByteWriter w;
-  w.write_bytes(kMagic.data(), kMagic.size());
-  w.write_le(kFormatVersion);
-  w.write_le(uint16_t{0});
-  append_chunk(w, ChunkType::kHeader, serialize_header(h));
-  append_chunk(w, ChunkType::kConnectivity, conn_bytes.bytes);
+  ContainerWriter file(out);
+  MESHSEQ_RETURN_IF_ERROR(file.begin(h, conn_bytes.bytes));
   PartBits& bits = result.report.parts;
   bits.connectivity = 8 * conn_bytes.symbol_bytes;
   bits.permutation = 8 * conn_bytes.permutation_bytes;
   bits.hf.assign(h.levels, 0);
-  uint64_t offset = w.size();
-  MESHSEQ_RETURN_IF_ERROR(out.write(w.bytes()));
 
   const uint32_t gofs = h.gof_count();
   const bool controlled = options.target_bpvf || options.target_kg;
@@ -266,7 +261,7 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   // The 'M' chunk's size is known in advance: part of the --bpvf budget.
   const bool rate_fits = !paper;
   const uint64_t model_bytes = options.keep_model ? model_chunk_bytes(gofs, h.levels, rate_fits) : 0;
-  rate.start(offset, model_bytes);
+  rate.start(file.bytes(), model_bytes);
   HugeVector<float> frames, originals, recon, attempt_recon;
   if (controlled && rate.two_pass()) {
     GofReader reader(frames_in, h);
@@ -304,7 +299,6 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
   GofEncoder gof_encoder(h, decoded_conn->connectivity, decoded_conn->traversal_order, options.quality,
                          options.threads);
   Carry carry;
-  std::vector<uint64_t> gof_offsets;
   for (uint32_t g = 0; g < gofs; ++g) {
     const GofLayout layout = gof_layout_for(h, g);
     MESHSEQ_RETURN_IF_ERROR(reader.read(g, layout, carry, frames, originals));
@@ -454,9 +448,7 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
       report_subbands(g, kept.problem, payload, kept.allocation, result);
     }
     rate.commit(8.0 * static_cast<double>(chunk.size()), spread, chunk_error);
-    gof_offsets.push_back(offset);
-    offset += chunk.size();
-    MESHSEQ_RETURN_IF_ERROR(out.write(chunk.bytes()));
+    MESHSEQ_RETURN_IF_ERROR(file.add_gof(chunk.bytes()));
 
     GofReport gof;
     gof.first_frame = payload.first_frame;
@@ -483,26 +475,20 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
     if (options.progress) options.progress(g * h.gof_size + layout.frames, h.frame_count);
   }
 
-  ByteWriter tail;
-  const uint64_t index_offset = offset;
-  append_chunk(tail, ChunkType::kIndex, serialize_index(gof_offsets));
-  if (options.keep_model) {
-    const size_t before = tail.size();
-    append_chunk(tail, ChunkType::kModel, serialize_model(result.report.model, gofs, h.levels, rate_fits));
-    bits.model = 8 * (tail.size() - before);
-    if (tail.size() - before != model_bytes) {
-      return Internal("model chunk of {} bytes, {} planned", tail.size() - before, model_bytes);
+  std::optional<std::vector<uint8_t>> model;
+  if (options.keep_model) model = serialize_model(result.report.model, gofs, h.levels, rate_fits);
+  MESHSEQ_RETURN_IF_ERROR(file.finish(model ? &*model : nullptr));
+  if (model) {
+    bits.model = 8 * (model->size() + kChunkOverhead);
+    if (model->size() + kChunkOverhead != model_bytes) {
+      return Internal("model chunk of {} bytes, {} planned", model->size() + kChunkOverhead, model_bytes);
     }
   }
-  tail.write_le(index_offset);
-  tail.write_bytes(kTrailerMagic.data(), kTrailerMagic.size());
-  offset += tail.size();
-  MESHSEQ_RETURN_IF_ERROR(out.write(tail.bytes()));
   if (reconstruction) MESHSEQ_RETURN_IF_ERROR(reconstruction->finish());
 
   result.header = public_header(h);
-  result.bytes = offset;
-  result.bpvf = 8.0 * static_cast<double>(offset) / (static_cast<double>(h.vertex_count) * h.frame_count);
+  result.bytes = file.bytes();
+  result.bpvf = 8.0 * static_cast<double>(result.bytes) / (static_cast<double>(h.vertex_count) * h.frame_count);
   bits.header = 8 * result.bytes - bits.total();
   result.report.model_rate_fits = rate_fits && !result.report.model.empty();
   const ErrorMetrics e = error.result();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "meshseq/codec/compensation.h"
+#include "meshseq/codec/format/container.h"
 #include "meshseq/connectivity/connectivity_coder.h"
 #include "meshseq/core/sequence.h"
 #include "meshseq/meshseq.h"
@@ -29,13 +30,6 @@ struct EncoderOptions : EncodeOptions {
   // except for --profile paper, which codes the paper's index order).
   std::optional<bool> traversal_order;
   connectivity::Method connectivity_method = connectivity::Method::kToumaGotsman;
-};
-
-// Where encoded bytes go: a file (atomically) or memory.
-class ByteSink {
- public:
-  virtual ~ByteSink() = default;
-  virtual Status write(std::span<const uint8_t> bytes) = 0;
 };
 
 // Encodes `source` into `out`. When `reconstruction` is given, the decoded

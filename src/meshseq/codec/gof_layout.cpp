@@ -39,4 +39,17 @@ uint32_t GofLayout::level_of(uint32_t t) const {
   return j;
 }
 
+GofLayout gof_layout_for(const FileHeader& header, uint32_t index) {
+  return make_gof_layout(header.gof_frames(index), header.levels, header.gof_has_lookahead(index), header.cubic);
+}
+
+std::vector<uint32_t> chunk_lf_frames(const GofLayout& layout, bool first_gof) {
+  std::vector<uint32_t> out;
+  for (uint32_t t : layout.lf) {
+    if (t != 0 || first_gof) out.push_back(t);
+  }
+  if (layout.has_lookahead) out.push_back(layout.frames);
+  return out;
+}
+
 }  // namespace meshseq::codec

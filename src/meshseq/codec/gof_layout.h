@@ -22,6 +22,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "meshseq/codec/format/container.h"
+
 namespace meshseq::codec {
 
 struct HfFrame {
@@ -48,5 +50,16 @@ struct GofLayout {
 
 // `frames` >= 1. With a look-ahead, frames must be a multiple of 2^levels.
 GofLayout make_gof_layout(uint32_t frames, uint32_t levels, bool has_lookahead, bool cubic = false);
+
+// The layout of GOF `index` of a file.
+GofLayout gof_layout_for(const FileHeader& header, uint32_t index);
+
+// The local frames whose LF values a GOF's chunk carries: the LF frames of
+// the GOF except frame 0, which the previous chunk carries as its look-ahead
+// (the first chunk carries its frame 0 too), and the look-ahead frame,
+// uncompensated (it is frame 0 of the next GOF). So a GOF decodes from its
+// own chunk plus the last LF value of the previous one, and the encoder knows
+// every value it predicts from when it codes a GOF.
+std::vector<uint32_t> chunk_lf_frames(const GofLayout& layout, bool first_gof);
 
 }  // namespace meshseq::codec

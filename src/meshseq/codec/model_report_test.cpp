@@ -7,7 +7,7 @@
 
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
-#include "meshseq/codec/model_chunk.h"
+#include "meshseq/codec/format/model_chunk.h"
 #include "meshseq/sample/sample.h"
 #include "meshseq/testing/testing.h"
 

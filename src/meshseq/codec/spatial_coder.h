@@ -45,11 +45,9 @@
 #include <vector>
 
 #include "meshseq/codec/coding_graph.h"
+#include "meshseq/codec/quantization.h"
 
 namespace meshseq::codec {
-
-inline constexpr int kFractionBits = 4;
-inline constexpr int32_t kFractionOne = 1 << kFractionBits;
 
 enum class Predictor : uint8_t {
   kZero = 0,
@@ -91,8 +89,6 @@ struct SpatialScratch {
 std::vector<uint8_t> encode_spatial(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf);
 bool decode_spatial(std::span<const uint8_t> bytes, std::span<const SpatialFrame> frames, const CodingGraph& graph,
                     bool lf, SpatialScratch* scratch = nullptr);
-
-inline constexpr int64_t kMaxSpatialValue = int64_t{1} << 30;
 
 // The prediction (fixed point) of position j on `axis`; `ref` may be null
 // for the non-temporal predictors. Exposed for the tests.

@@ -1,11 +1,25 @@
-#include "meshseq/codec/container.h"
+#include "meshseq/codec/format/container.h"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 
 #include "meshseq/core/crc32.h"
 
 namespace meshseq::codec {
+namespace {
+
+// The little-endian value of the sizeof(T) bytes at `p`.
+template <typename T>
+T load_le(const uint8_t* p) {
+  T v = 0;
+  std::memcpy(&v, p, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) v = byteswap_value(v);
+  return v;
+}
+
+}  // namespace
 
 std::vector<uint8_t> serialize_header(const FileHeader& h) {
   ByteWriter w;
@@ -97,6 +111,12 @@ void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payl
   out.write_le(crc32(std::span<const uint8_t>(out.bytes()).subspan(start)));
 }
 
+std::vector<uint8_t> framed_chunk(ChunkType type, std::span<const uint8_t> payload) {
+  ByteWriter w;
+  append_chunk(w, type, payload);
+  return std::move(w.bytes());
+}
+
 Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected, std::vector<uint8_t>* payload,
                   uint64_t* next_offset) {
   uint8_t head[5];
@@ -109,9 +129,7 @@ Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected, st
     return Corrupt("{}: offset {}: expected chunk '{}', found type {:#04x}", src.name(), offset,
                    static_cast<char>(expected), head[0]);
   }
-  uint32_t length = 0;
-  std::memcpy(&length, head + 1, 4);
-  if constexpr (std::endian::native == std::endian::big) length = byteswap_value(length);
+  const uint32_t length = load_le<uint32_t>(head + 1);
   if (length > src.size() - offset - kChunkOverhead) {
     return Truncated("{}: offset {}: chunk '{}' of {} bytes runs past the end of the file ({} bytes)", src.name(),
                      offset, static_cast<char>(expected), length, src.size());
@@ -120,9 +138,7 @@ Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected, st
   MESHSEQ_RETURN_IF_ERROR(src.read_at(offset + 5, *payload));
   uint8_t crc_bytes[4];
   MESHSEQ_RETURN_IF_ERROR(src.read_at(offset + 5 + length, crc_bytes));
-  uint32_t stored = 0;
-  std::memcpy(&stored, crc_bytes, 4);
-  if constexpr (std::endian::native == std::endian::big) stored = byteswap_value(stored);
+  const uint32_t stored = load_le<uint32_t>(crc_bytes);
   const uint32_t actual = crc32(*payload, crc32(std::span<const uint8_t>(head, 5)));
   if (stored != actual) {
     return Corrupt("{}: offset {}: chunk '{}' fails its CRC check (stored {:08x}, computed {:08x})", src.name(), offset,
@@ -162,6 +178,123 @@ StatusOr<std::vector<uint64_t>> parse_index(std::span<const uint8_t> payload, ui
   }
   if (!r.at_end()) return Corrupt("index: {} trailing bytes", r.remaining());
   return offsets;
+}
+
+Status ContainerWriter::write(std::span<const uint8_t> bytes) {
+  offset_ += bytes.size();
+  return out_.write(bytes);
+}
+
+Status ContainerWriter::begin(const FileHeader& header, std::span<const uint8_t> connectivity) {
+  ByteWriter w;
+  w.write_bytes(kMagic.data(), kMagic.size());
+  w.write_le(kFormatVersion);
+  w.write_le(uint16_t{0});  // reserved
+  append_chunk(w, ChunkType::kHeader, serialize_header(header));
+  append_chunk(w, ChunkType::kConnectivity, connectivity);
+  return write(w.bytes());
+}
+
+Status ContainerWriter::add_gof(std::span<const uint8_t> chunk) {
+  gof_offsets_.push_back(offset_);
+  return write(chunk);
+}
+
+Status ContainerWriter::finish(const std::vector<uint8_t>* model) {
+  ByteWriter w;
+  const uint64_t index_offset = offset_;
+  append_chunk(w, ChunkType::kIndex, serialize_index(gof_offsets_));
+  if (model) append_chunk(w, ChunkType::kModel, *model);
+  w.write_le(index_offset);
+  w.write_bytes(kTrailerMagic.data(), kTrailerMagic.size());
+  return write(w.bytes());
+}
+
+StatusOr<FileHead> read_head(const ByteSource& src, const DecodeOptions& limits) {
+  const std::string& name = src.name();
+  if (src.size() < kPreambleBytes + kTrailerBytes) {
+    return Truncated("{}: {} bytes is too short for a .msq file", name, src.size());
+  }
+  uint8_t pre[kPreambleBytes];
+  MESHSEQ_RETURN_IF_ERROR(src.read_at(0, pre));
+  if (!std::equal(kMagic.begin(), kMagic.end(), pre)) {
+    return Corrupt("{}: not a .msq file (bad magic at offset 0)", name);
+  }
+  FileHead head;
+  head.version = static_cast<uint16_t>(pre[8] | pre[9] << 8);
+  if (head.version != kFormatVersion) {
+    return Unsupported("{}: format version {} (offset 8), this decoder reads version {}", name, head.version,
+                       kFormatVersion);
+  }
+  std::vector<uint8_t> payload;
+  uint64_t next = 0;
+  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, kPreambleBytes, ChunkType::kHeader, &payload, &next));
+  auto header = parse_header(payload, limits);
+  if (!header.ok()) return std::move(header).take_status().context(fmt::format("{}: offset {}", name, kPreambleBytes));
+  head.header = *header;
+  head.connectivity_offset = next;
+  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, next, ChunkType::kConnectivity, &head.connectivity, &head.first_gof));
+  return head;
+}
+
+namespace {
+
+// The offset just past the optional 'M' chunk at `at` (before the trailer
+// at `end`), or `at` when there is none there.
+uint64_t skip_model_chunk(const ByteSource& src, uint64_t at, uint64_t end) {
+  uint8_t head[5];
+  if (at == end || end - at < kChunkOverhead || !src.read_at(at, head).ok() ||
+      head[0] != static_cast<uint8_t>(ChunkType::kModel)) {
+    return at;
+  }
+  return load_le<uint32_t>(head + 1) == end - at - kChunkOverhead ? end : at;
+}
+
+}  // namespace
+
+StatusOr<FileTail> read_tail(const ByteSource& src, const FileHead& head) {
+  const std::string& name = src.name();
+  uint8_t trailer[kTrailerBytes];
+  const uint64_t trailer_offset = src.size() - kTrailerBytes;
+  MESHSEQ_RETURN_IF_ERROR(src.read_at(trailer_offset, trailer));
+  if (!std::equal(kTrailerMagic.begin(), kTrailerMagic.end(), trailer + 8)) {
+    return Truncated("{}: no index trailer at offset {} (the file is truncated or was not finished)", name,
+                     trailer_offset);
+  }
+  FileTail tail;
+  const uint64_t index_offset = load_le<uint64_t>(trailer);
+  if (index_offset < head.first_gof || index_offset >= trailer_offset) {
+    return Corrupt("{}: offset {}: index offset {} is outside the file", name, trailer_offset, index_offset);
+  }
+  std::vector<uint8_t> payload;
+  uint64_t next = 0;
+  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, index_offset, ChunkType::kIndex, &payload, &next));
+  const uint64_t after_model = skip_model_chunk(src, next, trailer_offset);
+  if (after_model != next) tail.model_offset = next, next = after_model;
+  if (next != trailer_offset) {
+    return Corrupt("{}: offset {}: {} unexpected bytes between the index and the trailer", name, next,
+                   trailer_offset - next);
+  }
+  auto offsets = parse_index(payload, head.header.gof_count(), index_offset);
+  if (!offsets.ok()) return std::move(offsets).take_status().context(fmt::format("{}: offset {}", name, index_offset));
+  tail.gof_offsets = std::move(*offsets);
+  if (tail.gof_offsets.empty() || tail.gof_offsets.front() != head.first_gof) {
+    return Corrupt("{}: offset {}: the index does not start at the first GOF chunk ({})", name, index_offset,
+                   head.first_gof);
+  }
+  tail.index_offset = index_offset;
+  return tail;
+}
+
+Status read_gof_chunk(const ByteSource& src, const FileTail& tail, uint32_t g, std::vector<uint8_t>* payload) {
+  uint64_t next = 0;
+  MESHSEQ_RETURN_IF_ERROR(read_chunk(src, tail.gof_offsets[g], ChunkType::kGof, payload, &next));
+  const uint64_t expected_end = g + 1 < tail.gof_offsets.size() ? tail.gof_offsets[g + 1] : tail.index_offset;
+  if (next != expected_end) {
+    return Corrupt("{}: offset {}: GOF {} chunk ends at {}, the index says {}", src.name(), tail.gof_offsets[g], g,
+                   next, expected_end);
+  }
+  return {};
 }
 
 }  // namespace meshseq::codec

@@ -1,9 +1,9 @@
-#include "meshseq/codec/model_chunk.h"
+#include "meshseq/codec/format/model_chunk.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "meshseq/codec/container.h"
+#include "meshseq/codec/format/container.h"
 #include "meshseq/core/byte_io.h"
 
 namespace meshseq::codec {

@@ -1,4 +1,6 @@
-// The .msq container (docs/FORMAT.md is the normative description).
+// The .msq container, all of its framing (docs/FORMAT.md is the normative
+// description): what the encoder writes around the coded GOFs and what the
+// decoder checks before it decodes anything.
 //
 //   magic (8 bytes) "\x89MSQ\r\n\x1a\n", u16 format version, u16 reserved (0)
 //   chunk 'H' header, chunk 'C' connectivity, chunks 'G' (one per GOF),
@@ -9,6 +11,7 @@
 // length against the bytes that remain before it reads or allocates.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -57,6 +60,9 @@ struct FileHeader {
   float bbox_diagonal = 0.0f;       // of the first frame
 
   uint32_t gof_count() const { return (frame_count + gof_size - 1) / gof_size; }
+  // Frames of GOF g (the last may be shorter), and whether a frame follows it.
+  uint32_t gof_frames(uint32_t g) const { return std::min(gof_size, frame_count - g * gof_size); }
+  bool gof_has_lookahead(uint32_t g) const { return g * gof_size + gof_frames(g) < frame_count; }
 };
 
 // What the public API shows of a header.
@@ -67,6 +73,8 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
 
 // Appends a framed chunk to `out`.
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload);
+// The chunk `payload` framed as `type`.
+std::vector<uint8_t> framed_chunk(ChunkType type, std::span<const uint8_t> payload);
 
 struct ChunkRef {
   ChunkType type;
@@ -82,5 +90,55 @@ Status read_chunk(const ByteSource& src, uint64_t offset, ChunkType expected, st
 // The index: offsets of the GOF chunks, in order.
 std::vector<uint8_t> serialize_index(std::span<const uint64_t> gof_offsets);
 StatusOr<std::vector<uint64_t>> parse_index(std::span<const uint8_t> payload, uint32_t gof_count, uint64_t file_size);
+
+// Where encoded bytes go: a file (atomically) or memory.
+class ByteSink {
+ public:
+  virtual ~ByteSink() = default;
+  virtual Status write(std::span<const uint8_t> bytes) = 0;
+};
+
+// Writes a file as it is coded: begin() the preamble with the header and
+// connectivity chunks, add_gof() each framed 'G' chunk in order, finish()
+// the index, the optional 'M' chunk and the trailer.
+class ContainerWriter {
+ public:
+  explicit ContainerWriter(ByteSink& out) : out_(out) {}
+  Status begin(const FileHeader& header, std::span<const uint8_t> connectivity);
+  Status add_gof(std::span<const uint8_t> chunk);
+  // `model`: the 'M' chunk's payload, or null for none.
+  Status finish(const std::vector<uint8_t>* model);
+  uint64_t bytes() const { return offset_; }
+
+ private:
+  Status write(std::span<const uint8_t> bytes);
+  ByteSink& out_;
+  uint64_t offset_ = 0;
+  std::vector<uint64_t> gof_offsets_;
+};
+
+// What the decoder reads before the connectivity is decoded: the preamble
+// (magic, format version) and the header and connectivity chunks.
+struct FileHead {
+  uint16_t version = 0;
+  FileHeader header;
+  uint64_t connectivity_offset = 0;
+  std::vector<uint8_t> connectivity;  // the 'C' chunk's payload
+  uint64_t first_gof = 0;             // offset of the first 'G' chunk
+};
+StatusOr<FileHead> read_head(const ByteSource& src, const DecodeOptions& limits);
+
+// The rest of the framing: the trailer, the index and the optional 'M'
+// chunk (only its framing is checked; its payload is for the report).
+struct FileTail {
+  std::vector<uint64_t> gof_offsets;
+  uint64_t index_offset = 0;
+  uint64_t model_offset = 0;  // 0 without an 'M' chunk
+};
+StatusOr<FileTail> read_tail(const ByteSource& src, const FileHead& head);
+
+// The payload of GOF g's chunk (into `payload`, whose capacity is reused),
+// checked to end where the next chunk begins.
+Status read_gof_chunk(const ByteSource& src, const FileTail& tail, uint32_t g, std::vector<uint8_t>* payload);
 
 }  // namespace meshseq::codec
