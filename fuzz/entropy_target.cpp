@@ -11,8 +11,8 @@
 
 #include "fuzz_common.h"
 #include "fuzz_targets.h"
-#include "meshseq/codec/coefficient_coder.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
 #include "meshseq/codec/reconstruction.h"
 #include "meshseq/codec/spatial_coder.h"
 #include "meshseq/entropy/integer_coder.h"

@@ -10,9 +10,9 @@
 #include <fstream>
 #include <memory>
 
-#include "meshseq/codec/coefficient_coder.h"
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
 #include "meshseq/connectivity/connectivity_coder.h"
 #include "meshseq/core/file.h"
 #include "meshseq/io/formats.h"

@@ -3,7 +3,7 @@ target_sources(meshseq_dec PRIVATE
   gof_layout.cpp
   lifting.cpp
   compensation.cpp
-  coefficient_coder.cpp
+  paper_coefficient_coder.cpp
   coding_graph.cpp
   spatial_coder.cpp
   format/container.cpp
@@ -17,9 +17,9 @@ target_sources(meshseq_dec PRIVATE
 # Encoder only.
 if(NOT MESHSEQ_DECODER_ONLY)
   target_sources(meshseq_lib PRIVATE
-    enc_clusters.cpp enc_rd_model.cpp enc_allocation.cpp enc_gof.cpp enc_rate_control.cpp encoder.cpp)
+    compensation_encoder.cpp rate/rd_model.cpp rate/allocation.cpp rate/rate_controller.cpp gof_encoder.cpp encoder.cpp)
 endif()
-meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rd_model_test.cpp rate_control_test.cpp
+meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rate/rd_model_test.cpp rate/rate_control_test.cpp
   codec_real_data_test.cpp robustness_test.cpp spatial_coder_test.cpp model_report_test.cpp LIBS meshseq_lib)
 meshseq_add_test(api_test SOURCES api_test.cpp LIBS meshseq_lib)
 # The public header compiles alone: only include/ on the path, no fmt, no src/.

@@ -4,11 +4,11 @@
 #include <chrono>
 #include <cmath>
 
-#include "meshseq/codec/enc_gof.h"
-#include "meshseq/codec/enc_rate_control.h"
 #include "meshseq/codec/format/model_chunk.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/gof_encoder.h"
 #include "meshseq/codec/quantization.h"
+#include "meshseq/codec/rate/rate_controller.h"
 #include "meshseq/core/file.h"
 #include "meshseq/metrics/metrics.h"
 
@@ -247,13 +247,13 @@ StatusOr<EncodeResult> encode_unguarded(FrameSource& unchecked_source, ByteSink&
 
   const uint32_t gofs = h.gof_count();
   const bool controlled = options.target_bpvf || options.target_kg;
-  // The default profile plans the whole sequence first (enc_rate_control.h);
+  // The default profile plans the whole sequence first (rate/rate_controller.h);
   // a single GOF needs no plan.
   const bool paper = h.profile == Profile::kPaper;
   const bool two_pass = options.rate_plan == RatePlan::kAuto ? !paper : options.rate_plan == RatePlan::kSequence;
   RateController rate(h, options.target_bpvf, options.target_kg, two_pass && gofs > 1);
   // The paper's allocation chooses every subband's step; the default
-  // profile's scales one step by the synthesis weights (enc_allocation.h).
+  // profile's scales one step by the synthesis weights (rate/allocation.h).
   auto allocation_at = [paper](const AllocationProblem& problem) -> AllocationAt {
     if (paper) return [&problem](double lambda) { return allocate_for_lambda(problem, lambda); };
     return [&problem](double lambda) { return allocate_weighted(problem, lambda); };

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <functional>
 
-#include "meshseq/codec/coefficient_coder.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
 #include "meshseq/codec/quantization.h"
 #include "meshseq/codec/spatial_coder.h"
 #include "meshseq/core/parallel.h"

@@ -1,4 +1,4 @@
-#include "meshseq/codec/enc_gof.h"
+#include "meshseq/codec/gof_encoder.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <limits>
 #include <numeric>
 
-#include "meshseq/codec/coefficient_coder.h"
-#include "meshseq/codec/enc_clusters.h"
+#include "meshseq/codec/compensation_encoder.h"
 #include "meshseq/codec/lifting.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
 #include "meshseq/codec/quantization.h"
 #include "meshseq/codec/reconstruction.h"
 #include "meshseq/core/parallel.h"

@@ -1,4 +1,4 @@
-#include "meshseq/codec/enc_allocation.h"
+#include "meshseq/codec/rate/allocation.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "meshseq/codec/enc_clusters.h"
+#include "meshseq/codec/compensation_encoder.h"
 
 #include <algorithm>
 #include <atomic>
@@ -7,7 +7,7 @@
 #include <limits>
 #include <random>
 
-#include "meshseq/codec/coefficient_coder.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
 #include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {

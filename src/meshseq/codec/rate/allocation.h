@@ -30,8 +30,8 @@
 #include <optional>
 #include <vector>
 
-#include "meshseq/codec/enc_rd_model.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/rate/rd_model.h"
 
 namespace meshseq::codec {
 

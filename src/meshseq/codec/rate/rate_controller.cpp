@@ -1,4 +1,4 @@
-#include "meshseq/codec/enc_rate_control.h"
+#include "meshseq/codec/rate/rate_controller.h"
 
 #include <algorithm>
 #include <cmath>

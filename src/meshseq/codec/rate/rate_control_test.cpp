@@ -3,8 +3,8 @@
 #include <cmath>
 
 #include "meshseq/codec/decoder.h"
-#include "meshseq/codec/enc_allocation.h"
 #include "meshseq/codec/encoder.h"
+#include "meshseq/codec/rate/allocation.h"
 #include "meshseq/metrics/metrics.h"
 #include "meshseq/sample/sample.h"
 

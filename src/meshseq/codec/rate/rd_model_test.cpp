@@ -1,3 +1,5 @@
+#include "meshseq/codec/rate/rd_model.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -5,8 +7,6 @@
 #include <map>
 #include <random>
 #include <vector>
-
-#include "meshseq/codec/enc_rd_model.h"
 
 namespace meshseq::codec {
 namespace {

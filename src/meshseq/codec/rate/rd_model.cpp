@@ -1,4 +1,4 @@
-#include "meshseq/codec/enc_rd_model.h"
+#include "meshseq/codec/rate/rd_model.h"
 
 #include <algorithm>
 #include <array>

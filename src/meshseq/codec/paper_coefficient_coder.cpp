@@ -1,4 +1,4 @@
-#include "meshseq/codec/coefficient_coder.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
 
 #include <array>
 #include <bit>

@@ -7,9 +7,9 @@
 #include <span>
 #include <vector>
 
-#include "meshseq/codec/enc_allocation.h"
 #include "meshseq/codec/format/container.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/rate/allocation.h"
 
 namespace meshseq::codec {
 

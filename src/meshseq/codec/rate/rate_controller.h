@@ -30,8 +30,8 @@
 #include <optional>
 #include <vector>
 
-#include "meshseq/codec/enc_allocation.h"
 #include "meshseq/codec/format/container.h"
+#include "meshseq/codec/rate/allocation.h"
 
 namespace meshseq::codec {
 
