@@ -17,7 +17,8 @@ target_sources(meshseq_dec PRIVATE
 # Encoder only.
 if(NOT MESHSEQ_DECODER_ONLY)
   target_sources(meshseq_lib PRIVATE
-    compensation_encoder.cpp rate/rd_model.cpp rate/allocation.cpp rate/rate_controller.cpp gof_encoder.cpp encoder.cpp)
+    compensation_encoder.cpp rate/rd_model.cpp rate/allocation.cpp rate/rate_controller.cpp gof_encoder.cpp encoder_input.cpp
+    encoder.cpp)
 endif()
 meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rate/rd_model_test.cpp rate/rate_control_test.cpp
   codec_real_data_test.cpp robustness_test.cpp spatial_coder_test.cpp model_report_test.cpp LIBS meshseq_lib)

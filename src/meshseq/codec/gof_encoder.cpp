@@ -134,10 +134,29 @@ double GofEncoder::side_bits(const GofPayload& g, const GofLayout& layout) const
   return 8.0 * static_cast<double>(w.size() - streams);
 }
 
-void GofEncoder::set_uniform_steps(GofPayload& g) const {
+GofSteps GofEncoder::uniform_steps() const {
   const float step = std::max(h_.bbox_diagonal, 1e-30f) * static_cast<float>(std::exp2(-quality_));
-  g.steps.lf = {step, step, step};
-  g.steps.hf.assign(h_.levels, {step, step, step});
+  GofSteps s;
+  s.lf = {step, step, step};
+  s.hf.assign(h_.levels, {step, step, step});
+  return s;
+}
+
+CodedGof GofEncoder::code(const GofPayload& prepared, const GofSteps& steps, const GofLayout& layout,
+                          const Carry& carry, std::span<const float> originals) const {
+  CodedGof c;
+  c.payload = prepared;
+  c.payload.steps = steps;
+  quantize(c.payload, layout, carry);
+  const std::span<const float> first_frame =
+      prepared.index == 0 ? std::span<const float>() : std::span<const float>(carry.reconstructed);
+  c.chunk = framed_chunk(ChunkType::kGof, encode_gof_payload(c.payload, layout, h_, graph_, first_frame, threads_));
+  reconstruct(c.payload, layout, carry, c.recon);
+  for (size_t i = 0; i < originals.size(); ++i) {
+    const double d = double{originals[i]} - c.recon[i];
+    c.error += d * d;
+  }
+  return c;
 }
 
 // A step too fine for the decoder's value range (the quantized values

@@ -1,6 +1,7 @@
-// One GOF through the encoder: geometry compensation, the temporal
-// transform, the statistics the bit allocation needs, quantization, and the
-// reconstruction the decoder will compute.
+// One GOF through the encoder's stages: geometry compensation, the temporal
+// transform, the statistics the bit allocation needs (prepare(), problem()),
+// then for given steps quantization, the coded chunk and the reconstruction
+// the decoder will compute (code()).
 #pragma once
 
 #include <cstdint>
@@ -20,17 +21,20 @@ struct Carry {
   std::vector<uint8_t> labels;       // cluster labels in force
 };
 
+// A GOF coded with given steps.
+struct CodedGof {
+  GofPayload payload;          // its steps as coded (quantize() may bound them)
+  std::vector<uint8_t> chunk;  // the framed 'G' chunk
+  HugeVector<float> recon;     // what the decoder reconstructs, (frames + 1) x 3V
+  double error = 0.0;          // squared error of its frames against the originals
+  double bits() const { return 8.0 * static_cast<double>(chunk.size()); }
+};
+
 class GofEncoder {
  public:
   // `threads`: for the work inside a GOF (run_all()).
   GofEncoder(const FileHeader& header, const Connectivity& connectivity, std::span<const uint32_t> traversal,
              double quality, unsigned threads);
-  unsigned threads() const { return threads_; }
-
-  const CodingGraph& graph() const { return graph_; }
-  // The transform of the prepared GOF (compensated frames, HF frames replaced
-  // by their coefficients).
-  const HugeVector<float>& coefficients() const { return coefficients_; }
 
   // frames: (layout.frames + 1) x 3V originals (frame 0 and the look-ahead
   // included). Compensates them in place, keeps the transform of the
@@ -45,18 +49,21 @@ class GofEncoder {
   double side_bits(const GofPayload& g, const GofLayout& layout) const;
 
   // One step for every subband: bbox diagonal * 2^-quality.
-  void set_uniform_steps(GofPayload& g) const;
+  GofSteps uniform_steps() const;
 
-  // Quantizes with g.steps: each subband on its own (paper), or by spatial
-  // DPCM (default profile; spatial_coder.h), which needs the decoded frame 0
-  // of the GOF as the LF reference (empty for GOF 0). Steps too fine for the
-  // decoder's value range, or not positive numbers, are bounded first
-  // (bound_steps()), so g.steps may change.
-  void quantize(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
-
-  void reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry, HugeVector<float>& recon) const;
+  // The prepared GOF `prepared` quantized with `steps`, coded, and
+  // reconstructed as the decoder will; `originals`: its frames as read.
+  CodedGof code(const GofPayload& prepared, const GofSteps& steps, const GofLayout& layout, const Carry& carry,
+                std::span<const float> originals) const;
 
  private:
+  // Quantizes with g.steps: each subband on its own (paper), or by spatial
+  // DPCM (default profile; spatial_quantizer.h), which needs the decoded
+  // frame 0 of the GOF as the LF reference (empty for GOF 0). Steps too fine
+  // for the decoder's value range, or not positive numbers, are bounded
+  // first (bound_steps()), so g.steps may change.
+  void quantize(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
+  void reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry, HugeVector<float>& recon) const;
   std::span<const uint8_t> labels(const GofPayload& g, const Carry& carry) const;
   void bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const;
   void add_prediction_fits(AllocationProblem& p, const GofPayload& g, const GofLayout& layout,

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "meshseq/codec/rate/search.h"
+
 namespace meshseq::codec {
 namespace {
 
@@ -118,6 +120,26 @@ Allocation allocate_weighted(const AllocationProblem& p, double lambda) {
   return a;
 }
 
+std::vector<SubbandReport> subband_reports(uint32_t g, const AllocationProblem& problem, const GofSteps& steps,
+                                           const Allocation& a) {
+  std::vector<SubbandReport> out;
+  for (size_t b = 0; b < problem.subbands.size(); ++b) {
+    const SubbandModel& m = problem.subbands[b];
+    SubbandReport s;
+    s.gof = g;
+    s.level = b < 3 ? 0 : static_cast<uint32_t>(1 + (b - 3) / 3);
+    s.axis = static_cast<uint32_t>(b % 3);
+    s.sigma = m.fit.sigma;
+    s.shape = m.fit.shape;
+    if (m.rate_fit) s.rate_sigma = m.rate_fit->sigma, s.rate_shape = m.rate_fit->shape;
+    s.step = s.level == 0 ? steps.lf[s.axis] : steps.hf[s.level - 1][s.axis];
+    s.predicted_bits = a.subband_bits[b];
+    s.correction = m.correction;
+    out.push_back(s);
+  }
+  return out;
+}
+
 namespace {
 
 // Brackets the target by steps of 4 octaves from the hint, then bisects in
@@ -151,16 +173,12 @@ Allocation solve(const AllocationAt& at, double (*value)(const Allocation&), dou
     if (!within(a_lo)) return a_lo;  // unreachable target: the closest
   }
   // a_lo is within, a_hi is not.
-  for (int i = 0; i < 40 && std::abs(hi - lo) > 1e-3; ++i) {
-    const double mid = 0.5 * (lo + hi);
+  bisect(lo, hi, 40, 1e-3, [&](double mid) {
     Allocation m = at(std::exp2(mid));
-    if (within(m)) {
-      lo = mid, a_lo = std::move(m);
-      if (value(a_lo) > target * 0.998) break;
-    } else {
-      hi = mid;
-    }
-  }
+    if (!within(m)) return Probe::kOutside;
+    a_lo = std::move(m);
+    return value(a_lo) > target * 0.998 ? Probe::kDone : Probe::kInside;
+  });
   return a_lo;
 }
 

@@ -87,6 +87,12 @@ Allocation allocate_for_lambda(const AllocationProblem& p, double lambda);
 inline constexpr double kWeightExponent = 0.35;
 Allocation allocate_weighted(const AllocationProblem& p, double lambda);
 
+// What the allocation modelled for each subband of GOF g (the report of
+// `meshseq info` and the 'M' chunk): `problem` the one `a` was allocated on
+// (its rate corrections included), `steps` as coded.
+std::vector<SubbandReport> subband_reports(uint32_t g, const AllocationProblem& problem, const GofSteps& steps,
+                                           const Allocation& a);
+
 // Solving for a target (eq. 9): any function giving the allocation at a
 // multiplier, searched in log2 lambda from a hint.
 using AllocationAt = std::function<Allocation(double lambda)>;

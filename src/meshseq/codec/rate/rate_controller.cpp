@@ -2,8 +2,67 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+
+#include "meshseq/codec/rate/search.h"
 
 namespace meshseq::codec {
+namespace {
+
+// An error that falls by less than this many octaves per octave of the
+// multiplier, over at least one octave, has reached a floor (at high
+// resolution it falls by about one; over shorter moves the attempts' noise
+// decides).
+constexpr double kErrorFloorElasticity = 0.25;
+
+// An attempt as the search sees it: log2 of its multiplier and of what it
+// gave (bits or error).
+using Tried = std::pair<double, double>;
+
+// The next multiplier (log2) after the attempts `tried` for `log_target`:
+// Newton with the model's slope (`value_at(lambda)`: the model's bits or
+// error) after one attempt, then the secant through the last two, and once
+// two attempts with the frozen mapping bracket the target, the secant inside
+// the bracket, kept away from its ends. This converges whatever the models'
+// bias on the GOF.
+template <typename ValueAt>
+double next_log_lambda(const std::vector<Tried>& tried, double log_target, bool rate_mode, ValueAt&& value_at) {
+  // The bracket among the attempts with the frozen mapping (all but the
+  // first): the latest attempt on either side of the target (once there is a
+  // bracket every attempt falls inside it, so this is the tightest).
+  std::optional<Tried> under, over;
+  for (size_t k = 1; k < tried.size(); ++k) (tried[k].second < log_target ? under : over) = tried[k];
+  if (under && over && under->first != over->first) {
+    const double f = (log_target - under->second) / (over->second - under->second);
+    return under->first + std::clamp(f, 0.1, 0.9) * (over->first - under->first);
+  }
+  double slope;
+  if (tried.size() == 1) {
+    const double l0 = tried[0].first;
+    slope = std::log2(std::max(value_at(std::exp2(l0 + 0.5)), 1e-300)) -
+            std::log2(std::max(value_at(std::exp2(l0 - 0.5)), 1e-300));
+  } else {
+    const auto& [l1, v1] = tried[tried.size() - 2];
+    const auto& [l2, v2] = tried.back();
+    slope = l2 != l1 ? (v2 - v1) / (l2 - l1) : 0.0;
+  }
+  if (rate_mode ? slope >= -1e-3 : slope <= 1e-3) slope = rate_mode ? -0.3 : 1.0;
+  return tried.back().first + std::clamp((log_target - tried.back().second) / slope, -8.0, 8.0);
+}
+
+// An error target out of reach: the last two attempts stay above it and the
+// error hardly falls with the multiplier. (The last GOF of a sequence whose
+// length is not a multiple of 2^L has no LF frame of its own, and its frame 0
+// keeps the error of the previous chunk's LF step, which the open-loop
+// prediction spreads to every frame: finer steps would only spend bits.)
+bool reached_error_floor(const std::vector<Tried>& tried, double log_target) {
+  if (tried.size() < 2) return false;
+  const auto& [l1, v1] = tried[tried.size() - 2];
+  const auto& [l2, v2] = tried.back();
+  return v1 > log_target && v2 > log_target && l1 - l2 >= 1.0 && v1 - v2 < kErrorFloorElasticity * (l1 - l2);
+}
+
+}  // namespace
 
 RateController::RateController(const FileHeader& h, std::optional<double> target_bpvf, std::optional<double> target_kg,
                                bool two_pass)
@@ -47,26 +106,26 @@ double RateController::at_lambda(const std::vector<double>& curve, double positi
   return std::exp(std::log(a) * (1 - f) + std::log(b) * f);
 }
 
+// Rate falls and distortion grows along the plan's curves: a rate target is
+// met from some position on (large multipliers), an error target up to one.
+// `within(position)` says whether the target is met there.
+template <typename Within>
+double RateController::search_plan(Within&& within) const {
+  const double low = 0.0, high = kPlanSamples - 1.0;
+  const bool rate = target_bpvf_.has_value();
+  return bisect(rate ? high : low, rate ? low : high, 40, 0.0,
+                [&](double position) { return within(position) ? Probe::kInside : Probe::kOutside; });
+}
+
 double RateController::solve_position() const {
-  // Rate falls and distortion grows along the curve: bisection.
   double side = 0;
   for (const Planned& x : plan_) side += x.side_bits;
   const double r = target_kg_ ? *target_kg_ / 100.0 : 0.0;
-  double lo = 0.0, hi = kPlanSamples - 1.0;
-  for (int i = 0; i < 40; ++i) {
-    const double mid = 0.5 * (lo + hi);
+  return search_plan([&](double position) {
     double bits = 0, dist = 0;
-    for (const Planned& x : plan_) bits += at_lambda(x.bits, mid), dist += at_lambda(x.dist, mid);
-    const bool within = target_bpvf_ ? bits + side <= total_bits_ : dist <= r * r * planned_spread_;
-    // Within a rate target: a smaller lambda may do; within an error target:
-    // a larger one.
-    if (within == target_bpvf_.has_value()) {
-      hi = mid;
-    } else {
-      lo = mid;
-    }
-  }
-  return target_bpvf_ ? hi : lo;
+    for (const Planned& x : plan_) bits += at_lambda(x.bits, position), dist += at_lambda(x.dist, position);
+    return target_bpvf_ ? bits + side <= total_bits_ : dist <= r * r * planned_spread_;
+  });
 }
 
 void RateController::plan() {
@@ -82,17 +141,9 @@ double RateController::calibration_lambda() const {
   const double r = target_kg_ ? *target_kg_ / 100.0 : 0.0;
   const double frames = std::min<double>(h_.gof_size, h_.frame_count);
   const double target = target_bpvf_ ? total_bits_ * frames / h_.frame_count - x.side_bits : r * r * x.spread;
-  double lo = 0.0, hi = kPlanSamples - 1.0;
-  for (int i = 0; i < 40; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    const bool within = (target_bpvf_ ? at_lambda(x.bits, mid) : at_lambda(x.dist, mid)) <= target;
-    if (within == target_bpvf_.has_value()) {
-      hi = mid;
-    } else {
-      lo = mid;
-    }
-  }
-  return std::exp2(plan_lambda0_ + (target_bpvf_ ? hi : lo) * kPlanStep);
+  const double position =
+      search_plan([&](double p) { return (target_bpvf_ ? at_lambda(x.bits, p) : at_lambda(x.dist, p)) <= target; });
+  return std::exp2(plan_lambda0_ + position * kPlanStep);
 }
 
 void RateController::calibrate(double lambda, double coefficient_bits, double error) {
@@ -182,6 +233,90 @@ void RateController::commit(double chunk_bits, double spread, double error) {
   spent_bits_ += chunk_bits;
   spread_done_ += spread;
   error_done_ += error;
+}
+
+AllocationAt RateController::allocation_at(const AllocationProblem& problem) const {
+  // The paper's allocation chooses every subband's step; the default
+  // profile's scales one step by the synthesis weights (allocation.h).
+  if (h_.profile == Profile::kPaper) return [&problem](double lambda) { return allocate_for_lambda(problem, lambda); };
+  return [&problem](double lambda) { return allocate_weighted(problem, lambda); };
+}
+
+void RateController::plan_gof(const AllocationProblem& problem, double side_bits, double spread, const CodeAt& code) {
+  const AllocationAt at = allocation_at(problem);
+  add_to_plan(at, side_bits, spread);
+  const Allocation a = at(calibration_lambda());
+  const CodedGof c = code(a.steps);
+  calibrate(a.lambda, c.bits() - side_bits, c.error);
+}
+
+RateController::Attempt RateController::code_to_target(uint32_t g, const AllocationProblem& problem, double side_bits,
+                                                       double spread, const CodeAt& code) {
+  const bool last = g + 1 == h_.gof_count();
+  const double target = this->target(g, side_bits, spread);
+  const double log_target = std::log2(std::max(target, 1e-300));
+  // The attempt closest to the target, and (error targets) the one of least
+  // D + lambda R at the multiplier of the GOFs before (two-pass: the planned
+  // one), kept when the target proves out of reach.
+  std::optional<Attempt> closest, cheapest;
+  double best_miss = INFINITY, best_cost = INFINITY;
+  double lambda_ref = g > 0 || two_pass_ ? lambda_hint_ : 0.0;
+  bool out_of_reach = false;
+  std::vector<Tried> tried;
+  // From the second attempt on the rate corrections stay those learnt from
+  // the first, so that the attempts share one mapping from multiplier to
+  // steps and a bracket stays a bracket.
+  std::optional<AllocationProblem> frozen;
+  for (int attempt = 0; attempt < kMaxAttemptsLast; ++attempt) {
+    if (attempt == 1) frozen = with_corrections(problem);
+    const AllocationProblem corrected = frozen ? *frozen : with_corrections(problem);
+    const AllocationAt at = allocation_at(corrected);
+    Allocation a;
+    if (tried.empty()) {
+      a = allocate(at, target, side_bits);
+    } else if (out_of_reach) {
+      a = at(lambda_ref);
+    } else {
+      const auto value_at = [&](double lambda) {
+        const Allocation x = at(lambda);
+        return rate_mode() ? x.bits + side_bits : x.distortion;
+      };
+      a = at(std::exp2(next_log_lambda(tried, log_target, rate_mode(), value_at)));
+    }
+    CodedGof coded = code(a.steps);
+    ++attempts_;
+    learn(a, coded.payload, coded.error);
+    const double actual = rate_mode() ? coded.bits() : coded.error;
+    tried.push_back({std::log2(a.lambda), std::log2(std::max(actual, 1e-300))});
+    if (lambda_ref <= 0.0) lambda_ref = a.lambda;
+    const double cost = coded.error + lambda_ref * coded.bits();
+    const bool is_closest = std::abs(actual - target) < best_miss;
+    const bool is_cheapest = !rate_mode() && cost < best_cost;
+    if (is_closest || is_cheapest) {
+      Attempt kept{std::move(coded), a, corrected};
+      if (is_closest && is_cheapest) cheapest = kept;
+      if (is_closest) {
+        best_miss = std::abs(actual - target);
+        closest = std::move(kept);
+      } else {
+        cheapest = std::move(kept);
+      }
+      if (is_cheapest) best_cost = cost;
+    }
+    if (acceptable(actual, target, last) || out_of_reach) break;
+    if (!rate_mode() && reached_error_floor(tried, log_target)) {
+      // One more attempt at the reference multiplier (unless one was near
+      // it), then the cheapest of all.
+      out_of_reach = true;
+      bool near = false;
+      for (const Tried& t : tried) near = near || std::abs(t.first - std::log2(lambda_ref)) < 0.25;
+      if (near) break;
+      continue;
+    }
+    // Other GOFs stop after kMaxAttempts unless they missed by far.
+    if (!last && attempt + 1 >= kMaxAttempts && best_miss <= kFarMiss * target) break;
+  }
+  return out_of_reach && cheapest ? std::move(*cheapest) : std::move(*closest);
 }
 
 }  // namespace meshseq::codec
