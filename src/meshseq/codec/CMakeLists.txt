@@ -12,6 +12,7 @@ target_sources(meshseq_dec PRIVATE
   quantization.cpp
   gof_coder.cpp
   reconstruction.cpp
+  decode_pipeline.cpp
   decoder.cpp
 )
 # Encoder only.
