@@ -18,7 +18,7 @@ target_sources(meshseq_dec PRIVATE
 # Encoder only.
 if(NOT MESHSEQ_DECODER_ONLY)
   target_sources(meshseq_lib PRIVATE
-    compensation_encoder.cpp rate/rd_model.cpp rate/allocation.cpp rate/rate_controller.cpp gof_encoder.cpp encoder_input.cpp
+    compensation_encoder.cpp spatial_quantizer.cpp rate/rd_model.cpp rate/allocation.cpp rate/rate_controller.cpp gof_encoder.cpp encoder_input.cpp
     encoder.cpp)
 endif()
 meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rate/rd_model_test.cpp rate/rate_control_test.cpp

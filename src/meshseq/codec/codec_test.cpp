@@ -3,10 +3,12 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <regex>
 
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
 #include "meshseq/codec/format/container.h"
+#include "meshseq/codec/format/gof_chunk.h"
 #include "meshseq/core/crc32.h"
 #include "meshseq/sample/sample.h"
 #include "meshseq/testing/testing.h"
@@ -319,6 +321,123 @@ TEST(Codec, PipelinedDecodingOfTinyGofsIsExactEveryTime) {
     }
     EXPECT_EQ(wrong, 0) << (profile == Profile::kPaper ? "paper" : "default");
   }
+}
+
+// `bytes` with byte `at` of GOF g's chunk flipped and the chunk's CRC made
+// right again (so the damage reaches the stream decoders).
+std::vector<uint8_t> flip(const std::vector<uint8_t>& bytes, uint32_t g, size_t at) {
+  const size_t chunk = chunk_offsets(bytes)[2 + g];
+  uint32_t length = 0;
+  std::memcpy(&length, &bytes[chunk + 1], 4);
+  std::vector<uint8_t> out = bytes;
+  out[at] ^= 0xA5;
+  const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
+  std::memcpy(&out[chunk + 5 + length], &crc, 4);
+  return out;
+}
+
+// A damaged stream is named with the place its decoder stopped: the frame
+// (numbered in the sequence, within the GOF or its look-ahead), the vertex
+// and the axis where the check concerns them, and why; or, when every
+// symbol decoded, what is wrong with its end. The GOF-by-GOF decoder and the
+// pipeline say the same.
+TEST(Codec, CorruptStreamsNameTheirStreamFrameVertexAndAxis) {
+  Sequence s = testing::make_wave_sequence(7, 6, 40);
+  const uint32_t g = 1, gof = 16;
+  for (Profile profile : {Profile::kDefault, Profile::kPaper}) {
+    auto src = make_memory_source(s);
+    std::vector<uint8_t> bytes;
+    EncoderOptions o;
+    o.gof = gof;
+    o.profile = profile;
+    o.quality = 11;
+    ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
+    auto d = Decoder::open(bytes, {}, "p.msq");
+    ASSERT_TRUE(d.ok());
+    auto report = d->report();
+    ASSERT_TRUE(report.ok());
+    const GofReport& info = report->gofs[g];
+    const size_t chunk = chunk_offsets(bytes)[2 + g];
+    uint32_t length = 0;
+    std::memcpy(&length, &bytes[chunk + 1], 4);
+    for (uint32_t stream : {0u, 1u, 4u}) {
+      size_t end = chunk + 5 + length;
+      for (size_t j = info.hf_bytes.size(); j > stream; --j) {
+        end -= info.hf_bytes[j - 1] + varint_size(info.hf_bytes[j - 1]);
+      }
+      const size_t size = stream == 0 ? info.lf_bytes : info.hf_bytes[stream - 1];
+      const std::string name = stream == 0 ? "LF" : fmt::format("HF level {}", stream);
+      const std::regex place("p\\.msq: GOF 1 \\(offset [0-9]+\\): GOF " + name +
+                             " stream corrupt at (frame ([0-9]+)(, vertex ([0-9]+))?(, [xyz])?|its end): .+");
+      int positioned = 0, failed = 0;
+      for (size_t at = end - size; at < end; ++at) {
+        const std::vector<uint8_t> bad = flip(bytes, g, at);
+        const std::vector<uint32_t> frame = {g * gof};
+        const std::string alone = read_frames(*open_with_threads(bad, 1), frame)[0];
+        if (alone.find("stream corrupt") == std::string::npos) continue;
+        ++failed;
+        std::smatch m;
+        ASSERT_TRUE(std::regex_search(alone, m, place)) << alone;
+        EXPECT_EQ(read_frames(*open_with_threads(bad, 2), frame)[0], alone);
+        if (m[2].matched) {
+          ++positioned;
+          const uint32_t f = static_cast<uint32_t>(std::stoul(m[2].str()));
+          EXPECT_GE(f, g * gof) << alone;
+          EXPECT_LE(f, (g + 1) * gof) << alone;  // the look-ahead at most
+          if (m[4].matched) {
+            EXPECT_LT(std::stoul(m[4].str()), s.info.vertex_count) << alone;
+          }
+        }
+      }
+      EXPECT_GT(failed, 0) << name;
+      // The default profile's checks (predictor symbols, residual and value
+      // ranges) trip inside the stream; the paper's coder accepts nearly any
+      // symbols, and its damage shows at the stream's end.
+      if (profile == Profile::kDefault) {
+        EXPECT_GT(positioned, 0) << name << ": no damage located";
+      }
+    }
+  }
+}
+
+// The labels and displacement vectors of the paper profile's clusters.
+TEST(Codec, CorruptCompensationStreamsNameThePlace) {
+  Sequence s = testing::make_wave_sequence(8, 6, 20);
+  auto src = make_memory_source(s);
+  std::vector<uint8_t> bytes;
+  EncoderOptions o;
+  o.profile = Profile::kPaper;
+  o.clusters = 4;
+  ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
+  const size_t chunk = chunk_offsets(bytes)[2];
+  uint32_t length = 0;
+  std::memcpy(&length, &bytes[chunk + 1], 4);
+  const std::vector<uint8_t> payload(bytes.begin() + static_cast<std::ptrdiff_t>(chunk + 5),
+                                     bytes.begin() + static_cast<std::ptrdiff_t>(chunk + 5 + length));
+  auto d = Decoder::open(bytes, {}, "c.msq");
+  ASSERT_TRUE(d.ok());
+  auto c = parse_gof_chunk(payload, d->impl().file_header(), 0);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  ASSERT_EQ(c->cluster_mode, ClusterMode::kNew);
+  const std::regex labels("GOF cluster labels corrupt at (vertex [0-9]+: label [0-9]+ of 4 clusters|its end: .+)");
+  const std::regex vectors("GOF displacement vectors corrupt at (frame [0-9]+(, [xyz])?|its end): .+");
+  int label_failures = 0, vector_failures = 0;
+  const size_t labels_at = chunk + 5 + static_cast<size_t>(c->labels.data() - payload.data());
+  for (size_t at = labels_at; at < labels_at + c->labels.size(); ++at) {
+    Status st = open_and_decode(flip(bytes, 0, at));
+    if (st.message().find("labels corrupt") == std::string::npos) continue;
+    ++label_failures;
+    EXPECT_TRUE(std::regex_search(st.message(), labels)) << st.message();
+  }
+  const size_t vectors_at = chunk + 5 + static_cast<size_t>(c->displacements.data() - payload.data());
+  for (size_t at = vectors_at; at < vectors_at + c->displacements.size(); ++at) {
+    Status st = open_and_decode(flip(bytes, 0, at));
+    if (st.message().find("vectors corrupt") == std::string::npos) continue;
+    ++vector_failures;
+    EXPECT_TRUE(std::regex_search(st.message(), vectors)) << st.message();
+  }
+  EXPECT_GT(label_failures, 0);
+  EXPECT_GT(vector_failures, 0);
 }
 
 }  // namespace

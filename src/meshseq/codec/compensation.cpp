@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "meshseq/codec/quantization.h"
+#include "meshseq/core/status.h"
 #include "meshseq/entropy/integer_coder.h"
 
 namespace meshseq::codec {
@@ -62,7 +63,7 @@ std::vector<uint8_t> encode_labels(std::span<const uint8_t> labels, uint32_t clu
 }
 
 bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters, std::span<const uint32_t> order,
-                   std::vector<uint8_t>* labels) {
+                   std::vector<uint8_t>* labels, StreamFault* fault) {
   RangeDecoder dec(bytes);
   LabelModel m(clusters);
   labels->assign(order.size(), 0);
@@ -72,10 +73,14 @@ bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters, std::span<
     uint32_t node = 1;
     for (int b = 0; b < m.bits; ++b) node = 2 * node + static_cast<uint32_t>(dec.decode(tree[node]));
     const uint32_t label = node - (1u << m.bits);
-    if (label >= clusters) return false;
+    if (label >= clusters) {
+      *fault = {fmt::format("label {} of {} clusters", label, clusters), -1, i, -1};
+      return false;
+    }
     (*labels)[i] = static_cast<uint8_t>(label);
     previous = label;
   }
+  if (!dec.finished_exactly()) *fault = end_fault(dec, bytes.size());
   return dec.finished_exactly();
 }
 
@@ -95,21 +100,29 @@ std::vector<uint8_t> encode_displacements(const Displacements& d, uint32_t gof_f
 }
 
 bool decode_displacements(std::span<const uint8_t> bytes, uint32_t gof_frames, bool lookahead_from_last,
-                          Displacements* d) {
+                          Displacements* d, StreamFault* fault) {
   RangeDecoder dec(bytes);
   SIntModel models[3];
   for (uint32_t t = 1; t < d->frames; ++t) {
     for (uint32_t c = 0; c < d->clusters; ++c) {
       for (int a = 0; a < 3; ++a) {
         int32_t r = 0;
-        if (!models[a].decode(dec, &r)) return false;
-        const int64_t v = predict_displacement(*d, t, c, a, gof_frames, lookahead_from_last) + r;
-        if (v > kMaxQuantized || v < -kMaxQuantized) return false;
+        const int64_t v = models[a].decode(dec, &r)
+                              ? predict_displacement(*d, t, c, a, gof_frames, lookahead_from_last) + r
+                              : int64_t{kMaxQuantized} + 1;
+        if (v > kMaxQuantized || v < -kMaxQuantized) {
+          *fault = {fmt::format("cluster {}'s vector beyond +-2^28", c), t, -1, a};
+          return false;
+        }
         d->q[(size_t{t} * d->clusters + c) * 3 + static_cast<size_t>(a)] = static_cast<int32_t>(v);
       }
-      if (dec.overrun()) return false;
+      if (dec.overrun()) {
+        *fault = {fmt::format("cluster {}'s vector reads past the stream's end", c), t, -1, -1};
+        return false;
+      }
     }
   }
+  if (!dec.finished_exactly()) *fault = end_fault(dec, bytes.size());
   return dec.finished_exactly();
 }
 

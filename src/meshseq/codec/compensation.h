@@ -29,6 +29,8 @@
 #include <span>
 #include <vector>
 
+#include "meshseq/codec/stream_fault.h"
+
 namespace meshseq::codec {
 
 enum class LookaheadReference : uint8_t { kLastFrame = 0, kFirstFrame = 1 };
@@ -60,15 +62,16 @@ struct Displacements {
 // (linear extrapolation of the positions relative to frame 0; the look-ahead
 // vector relative to the last frame, a one-frame motion, by the last
 // one-frame motion), residuals coded with adaptive Exp-Golomb codes.
-// Decoding fails (false) on corrupt or truncated data: a label beyond the
-// clusters, a vector beyond +-kMaxQuantized, bytes left over.
+// Decoding fails (false, the fault in `*fault`) on corrupt or truncated
+// data: a label beyond the clusters, a vector beyond +-kMaxQuantized, bytes
+// left over.
 std::vector<uint8_t> encode_labels(std::span<const uint8_t> labels, uint32_t clusters, std::span<const uint32_t> order);
 bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters, std::span<const uint32_t> order,
-                   std::vector<uint8_t>* labels);
+                   std::vector<uint8_t>* labels, StreamFault* fault);
 // `d` holds the vectors (decoding: its clusters, frames and q sized).
 std::vector<uint8_t> encode_displacements(const Displacements& d, uint32_t gof_frames, bool lookahead_from_last);
 bool decode_displacements(std::span<const uint8_t> bytes, uint32_t gof_frames, bool lookahead_from_last,
-                          Displacements* d);
+                          Displacements* d, StreamFault* fault);
 
 // frames[t] -= V_t(label) (sign = -1, the encoder) or += (sign = +1, the
 // decoder), for t = 1..count-1; frame buffer of `stride` = 3V floats per frame.

@@ -211,7 +211,7 @@ void DecodePipeline::maybe_submit_reconstruction(const std::shared_ptr<Pending>&
     if (ran) {
       try {
         // Every stream is done: their results are read-only from here.
-        if (p->decoding->status().ok()) {
+        if (p->decoding->decoded()) {
           reconstruct(file_, p->g, p->decoding->payload, p->labels, p->first_frame, p->frames);
           ok = true;
         }
@@ -348,7 +348,7 @@ Status DecodePipeline::take(Pending& p, std::vector<uint8_t>& labels, HugeVector
   if (p.out_of_memory) {
     return Status(StatusCode::kOutOfMemory, fmt::format("{}: GOF {}: out of memory", file_.source->name(), p.g));
   }
-  if (Status s = p.decoding->status(); !s.ok()) {
+  if (Status s = p.decoding->status(file_.graph); !s.ok()) {
     cancel();
     return s.context(file_.gof_context(p.g));
   }

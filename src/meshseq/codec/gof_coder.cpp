@@ -1,5 +1,7 @@
 #include "meshseq/codec/gof_coder.h"
 
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -12,6 +14,15 @@
 namespace meshseq::codec {
 
 bool lf_refers_to_first_frame(const FileHeader& header) { return header.profile != Profile::kPaper; }
+
+std::string fault_place(const StreamFault& f, int64_t frame) {
+  std::vector<std::string> at;
+  if (frame >= 0) at.push_back(fmt::format("frame {}", frame));
+  if (f.vertex >= 0) at.push_back(fmt::format("vertex {}", f.vertex));
+  if (f.axis >= 0) at.push_back(std::string(1, "xyz"[f.axis]));
+  if (at.empty()) at.push_back("its end");
+  return fmt::format(" at {}: {}", fmt::join(at, ", "), f.what);
+}
 
 std::vector<SpatialFrame> lf_spatial_frames(GofPayload& g, const GofLayout& layout, size_t stride,
                                             std::span<const int32_t> reference, const float* input,
@@ -142,9 +153,10 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
     return Corrupt("GOF reuses cluster labels but no earlier GOF sent any");
   }
   g.label_bytes = chunk.labels.size();
+  StreamFault fault;
   if (g.cluster_mode == ClusterMode::kNew && depth >= DecodeDepth::kLabels &&
-      !decode_labels(chunk.labels, clusters, graph.order, &g.labels)) {
-    return Corrupt("GOF cluster labels corrupt");
+      !decode_labels(chunk.labels, clusters, graph.order, &g.labels, &fault)) {
+    return Corrupt("GOF cluster labels corrupt{}", fault_place(fault, -1));
   }
   g.displacements.clusters = clusters;
   g.displacements.frames = layout.frames + (layout.has_lookahead ? 1 : 0);
@@ -154,8 +166,9 @@ StatusOr<std::unique_ptr<GofDecoding>> start_gof_decoding(std::span<const uint8_
   g.displacement_bytes = chunk.displacements.size();
   const bool from_last = header.lookahead_reference == static_cast<uint8_t>(LookaheadReference::kLastFrame);
   if (depth == DecodeDepth::kAll &&
-      !decode_displacements(chunk.displacements, layout.frames, from_last, &g.displacements)) {
-    return Corrupt("GOF displacement vectors corrupt");
+      !decode_displacements(chunk.displacements, layout.frames, from_last, &g.displacements, &fault)) {
+    return Corrupt("GOF displacement vectors corrupt{}",
+                   fault_place(fault, fault.frame >= 0 ? g.first_frame + fault.frame : -1));
   }
   g.lf_bytes = chunk.lf.size();
   d->streams.push_back(chunk.lf);
@@ -206,10 +219,31 @@ bool GofDecoding::decode(uint32_t k, const CodingGraph& graph, SpatialScratch* s
   return ok[k] != 0;
 }
 
-Status GofDecoding::status() const {
-  if (!ok.empty() && !ok[0]) return Corrupt("GOF LF stream corrupt");
-  for (uint32_t k = 1; k < ok.size(); ++k) {
-    if (!ok[k]) return Corrupt("GOF HF level {} stream corrupt", k);
+bool GofDecoding::decoded() const {
+  return std::all_of(ok.begin(), ok.end(), [](uint8_t x) { return x != 0; });
+}
+
+StreamFault GofDecoding::diagnose(uint32_t k, const CodingGraph& graph) {
+  const size_t stride = payload.q.size() / (size_t{layout.frames} + 1);
+  if (spatial) return diagnose_spatial(streams[k], frames[k], graph, k == 0);
+  if (k == 0) {
+    return diagnose_lf_frames(streams[k], payload.q, stride, chunk_lf_frames(layout, payload.index == 0), graph.order);
+  }
+  return diagnose_hf_level(streams[k], payload.q, stride, layout.hf[k - 1], graph.order);
+}
+
+Status GofDecoding::status(const CodingGraph& graph) {
+  for (uint32_t k = 0; k < ok.size(); ++k) {
+    if (ok[k]) continue;
+    const StreamFault f = diagnose(k, graph);
+    // The frame: the stream's frame f.frame, numbered in the sequence.
+    int64_t frame = -1;
+    if (f.frame >= 0) {
+      const size_t i = static_cast<size_t>(f.frame);
+      frame = payload.first_frame + (k == 0 ? chunk_lf_frames(layout, payload.index == 0)[i] : layout.hf[k - 1][i].t);
+    }
+    const std::string stream = k == 0 ? std::string("LF") : fmt::format("HF level {}", k);
+    return Corrupt("GOF {} stream corrupt{}", stream, fault_place(f, frame));
   }
   return {};
 }
@@ -227,7 +261,7 @@ StatusOr<GofPayload> decode_gof_payload(std::span<const uint8_t> bytes, const Fi
     tasks.push_back([&, k] { return d->decode(k, graph); });
     costs.push_back(d->cost(k, header.vertex_count));
   }
-  if (!run_all(tasks, costs, threads)) MESHSEQ_RETURN_IF_ERROR(d->status());
+  if (!run_all(tasks, costs, threads)) MESHSEQ_RETURN_IF_ERROR(d->status(graph));
   return std::move(d->payload);
 }
 

@@ -88,8 +88,14 @@ struct GofDecoding {
   // A relative estimate of decode(k)'s work (core/parallel.h's costs).
   double cost(uint32_t k, uint32_t vertex_count) const;
   bool decode(uint32_t k, const CodingGraph& graph, SpatialScratch* scratch = nullptr);
-  // The error of the first stream that failed (LF, then HF by level).
-  Status status() const;
+  // Whether every stream decoded.
+  bool decoded() const;
+  // The error of the first stream that failed (LF, then HF by level), with
+  // where and why (the stream is decoded again to find out).
+  Status status(const CodingGraph& graph);
+
+ private:
+  StreamFault diagnose(uint32_t k, const CodingGraph& graph);
 };
 // `storage`: a buffer for payload.q whose capacity is reused (from an
 // earlier GOF), or empty.
@@ -113,6 +119,10 @@ std::vector<SpatialFrame> lf_spatial_frames(GofPayload& g, const GofLayout& layo
                                             const float* lookahead_input);
 std::vector<SpatialFrame> hf_spatial_frames(GofPayload& g, const GofLayout& layout, uint32_t level, size_t stride,
                                             const float* input);
+// " at frame F, vertex V, x: why" for a fault (`frame`: its frame number in
+// the sequence, -1 none).
+std::string fault_place(const StreamFault& f, int64_t frame);
+
 // A relative estimate of the work of coding stream k (0 = LF, j = HF level
 // j) of `frames` frames, for ordering parallel tasks (core/parallel.h).
 double stream_work_estimate(uint32_t stream, size_t frames);

@@ -11,6 +11,7 @@
 #include "meshseq/codec/paper_coefficient_coder.h"
 #include "meshseq/codec/quantization.h"
 #include "meshseq/codec/reconstruction.h"
+#include "meshseq/codec/spatial_quantizer.h"
 #include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {

@@ -1,10 +1,12 @@
 #include "meshseq/codec/paper_coefficient_coder.h"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstdlib>
 #include <memory>
 
+#include "meshseq/codec/stream_fault.h"
 #include "meshseq/core/target_clones.h"
 #include "meshseq/entropy/integer_coder.h"
 
@@ -61,7 +63,7 @@ struct MagnitudeTokens {
 // a signed value as a magnitude token (and its raw bits or escape) then, when
 // nonzero, a sign.
 struct Encoding {
-  static constexpr bool kDecoding = false;
+  static constexpr bool kDecoding = false, kDiagnosing = false;
   RangeEncoder enc;
   template <typename Tokens, typename Model>
   [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v, uint32_t* magnitude_out) {
@@ -82,7 +84,7 @@ struct Encoding {
 };
 
 struct Decoding {
-  static constexpr bool kDecoding = true;
+  static constexpr bool kDecoding = true, kDiagnosing = false;
   RangeDecoder dec;
   template <typename Tokens, typename Model>
   [[gnu::always_inline]] bool code(Model& mag, UIntModel& escape, BitModel& sign, int32_t& v, uint32_t* magnitude_out) {
@@ -111,7 +113,17 @@ struct Decoding {
   }
 };
 
+// The decoder diagnosing a stream that failed (stream_fault.h).
+struct Diagnosing : Decoding {
+  static constexpr bool kDiagnosing = true;
+  StreamFault fault;
+};
+
 // --- HF ---------------------------------------------------------------------
+
+// What fails when a magnitude's escape code does not decode or exceeds
+// the token's limit.
+constexpr const char* kBadEscape = "a magnitude beyond its limit";
 
 using HfTokens = MagnitudeTokens<16, 3, kMaxQuantized>;
 constexpr int kHfBuckets = 9;
@@ -173,7 +185,7 @@ template <typename Coder>
         uint32_t m = 0;
         if (!coder.template code<HfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][c >> 8], v[axis],
                                            &m)) {
-          return false;
+          return fail(coder, [&] { return StreamFault{kBadEscape, &f - frames.data(), i, axis}; });
         }
         d = m > 64 ? 64 : m;
         a2[axis] = 2 * d;
@@ -202,6 +214,11 @@ struct LfContexts {
   std::array<std::array<BitModel, kLfBuckets>, 3> sign{};
 };
 
+// The index of LF frame t in the stream (for a fault).
+int64_t index_of(std::span<const uint32_t> lf_frames, uint32_t t) {
+  return std::find(lf_frames.begin(), lf_frames.end(), t) - lf_frames.begin();
+}
+
 template <typename Coder>
 [[gnu::always_inline]] inline bool traverse_lf(Coder& coder, int32_t* q, size_t stride,
                                                std::span<const uint32_t> lf_frames, std::span<const uint32_t> order) {
@@ -219,10 +236,12 @@ template <typename Coder>
         uint32_t m = 0;
         if (!coder.template code<LfTokens>(ctx->mag[axis][bucket], ctx->escape[axis], ctx->sign[axis][bucket], diff,
                                            &m)) {
-          return false;
+          return fail(coder, [&] { return StreamFault{kBadEscape, index_of(lf_frames, t), i, axis}; });
         }
         const int64_t value = int64_t{previous[axis]} + diff;
-        if (value > kMaxQuantized || value < -kMaxQuantized) return false;
+        if (value > kMaxQuantized || value < -kMaxQuantized) {
+          return fail(coder, [&] { return StreamFault{"a value beyond +-2^28", index_of(lf_frames, t), i, axis}; });
+        }
         if constexpr (Coder::kDecoding) v[axis] = static_cast<int32_t>(value);
         previous[axis] = static_cast<int32_t>(value);
         previous_diff[axis] = m;
@@ -250,6 +269,13 @@ bool decode_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_
   return d.dec.finished_exactly();
 }
 
+StreamFault diagnose_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
+                              const std::vector<HfFrame>& frames, std::span<const uint32_t> order) {
+  Diagnosing d{{RangeDecoder(bytes)}, {}};
+  if (!traverse_hf(d, q.data(), stride, frames, order)) return d.fault;
+  return end_fault(d.dec, bytes.size());
+}
+
 std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride, std::span<const uint32_t> lf_frames,
                                       std::span<const uint32_t> order) {
   Encoding e;
@@ -263,6 +289,13 @@ bool decode_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size
   Decoding d{RangeDecoder(bytes)};
   if (!traverse_lf(d, q.data(), stride, lf_frames, order)) return false;
   return d.dec.finished_exactly();
+}
+
+StreamFault diagnose_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
+                               std::span<const uint32_t> lf_frames, std::span<const uint32_t> order) {
+  Diagnosing d{{RangeDecoder(bytes)}, {}};
+  if (!traverse_lf(d, q.data(), stride, lf_frames, order)) return d.fault;
+  return end_fault(d.dec, bytes.size());
 }
 
 }  // namespace meshseq::codec

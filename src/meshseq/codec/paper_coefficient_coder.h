@@ -40,6 +40,7 @@
 
 #include "meshseq/codec/gof_layout.h"
 #include "meshseq/codec/quantization.h"
+#include "meshseq/codec/stream_fault.h"
 #include "meshseq/entropy/range_coder.h"
 
 namespace meshseq::codec {
@@ -56,5 +57,12 @@ std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride,
                                       std::span<const uint32_t> order);
 bool decode_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
                       std::span<const uint32_t> lf_frames, std::span<const uint32_t> order);
+
+// Why and where decode_hf_level() / decode_lf_frames() failed on `bytes`
+// (they decode them again into `q`).
+StreamFault diagnose_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
+                              const std::vector<HfFrame>& frames, std::span<const uint32_t> order);
+StreamFault diagnose_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
+                               std::span<const uint32_t> lf_frames, std::span<const uint32_t> order);
 
 }  // namespace meshseq::codec

@@ -1,21 +1,17 @@
-// Spatial prediction of the coefficients over the connectivity (the default
-// profile; beyond the paper, which codes the LF as differences of
-// consecutive vertex indices and each HF coefficient on its own).
+// The default profile's coder of coefficients (beyond the paper, which
+// codes the LF as differences of consecutive vertex indices and each HF
+// coefficient on its own): every value is predicted from values already
+// decoded over the mesh, and only the integer residual of its DPCM
+// quantization (spatial_quantizer.h) is coded.
 //
-// Vertices are coded in the breadth-first order of coding_graph.h, and the
-// coefficients quantized by DPCM around a prediction from values already
-// decoded: for each frame, vertex (in coding order) and axis, the encoder
-// forms the prediction p from the decoded neighbours, quantizes x - p with
-// the subband's step, and codes only the integer residual r; the decoder
-// reconstructs p + r step (the encoder rounds with a small dead zone around
-// the prediction). Values are kept in fixed point, 1/16 of a step
-// (kFractionBits), so predictions such as a neighbour mean need not be
-// rounded to the step grid (measured: up to half the residual entropy of
-// rounding them at the finest levels), while every operation stays an
-// integer one that encoder, decoder and WASM agree on bit for bit.
+// Vertices are coded in the order of coding_graph.h. For each frame, vertex
+// (in coding order) and axis the prediction p comes from the decoded
+// neighbours; the decoder reconstructs p + r step. Values are kept in fixed
+// point, 1/16 of a step (quantization.h), so every operation is an integer
+// one that encoder, decoder and WASM agree on bit for bit.
 //
-// Predictors (chosen by the encoder per frame and axis on the unquantized
-// values, and sent as one symbol each):
+// Predictors (chosen by the encoder per frame and axis, and sent as one
+// symbol each; spatial_prediction.h computes them):
 //   kZero             p = 0
 //   kPrevious         the previous vertex in coding order (the paper's LF rule)
 //   kMean             the mean of the vertex's coded neighbours
@@ -46,6 +42,7 @@
 
 #include "meshseq/codec/coding_graph.h"
 #include "meshseq/codec/quantization.h"
+#include "meshseq/codec/stream_fault.h"
 
 namespace meshseq::codec {
 
@@ -72,10 +69,6 @@ struct SpatialFrame {
   std::array<float, 3> step{};
 };
 
-// Encoder: chooses the predictors and quantizes the frames in order (each
-// frame's values become the decoder's).
-void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf);
-
 // Codes quantized frames (their values and predictors) / decodes them.
 // Decoding fails (false) on corrupt or truncated data, never reads out of
 // bounds, and yields values within +-kMaxSpatialValue.
@@ -89,6 +82,10 @@ struct SpatialScratch {
 std::vector<uint8_t> encode_spatial(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf);
 bool decode_spatial(std::span<const uint8_t> bytes, std::span<const SpatialFrame> frames, const CodingGraph& graph,
                     bool lf, SpatialScratch* scratch = nullptr);
+// Why and where decode_spatial() failed on `bytes` (it decodes them again;
+// the frames' values are overwritten).
+StreamFault diagnose_spatial(std::span<const uint8_t> bytes, std::span<const SpatialFrame> frames,
+                             const CodingGraph& graph, bool lf);
 
 // The prediction (fixed point) of position j on `axis`; `ref` may be null
 // for the non-temporal predictors. Exposed for the tests.

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "meshseq/codec/coding_graph.h"
+#include "meshseq/codec/spatial_quantizer.h"
 
 namespace meshseq::codec {
 namespace {
