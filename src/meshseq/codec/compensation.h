@@ -16,9 +16,9 @@
 // Both put the look-ahead where the compensated GOF is. Subtracting only
 // V_{T+1->T} (eq. 6 read literally) leaves the look-ahead where the
 // uncompensated frame T was and makes every level's last HF frame absorb the
-// whole GOF's motion; measured on chicken it makes compensation lose to no
-// compensation (docs/DECISIONS.md), contradicting the paper's own results, so
-// it is not what the paper meant.
+// whole GOF's motion: compensation then loses to none, contradicting the
+// paper's own results (docs/DECISIONS.md, "The look-ahead frame's
+// compensation"), so it is not what the paper meant.
 //
 // The vectors are quantized with a step both sides know and coded
 // losslessly; compensation and its inverse use the dequantized vectors, so

@@ -21,7 +21,7 @@ namespace meshseq::codec {
 // the fuzz targets (each unset: the profile's choice).
 struct EncoderOptions : EncodeOptions {
   // How the look-ahead frame's vector is sent (compensation.h); unset:
-  // kLastFrame, eq. 2/4 of the paper, which also measured best.
+  // kLastFrame, eq. 2/4 of the paper.
   std::optional<LookaheadReference> lookahead;
   // Four-tap temporal prediction (gof_layout.h); default: on except for
   // --profile paper.

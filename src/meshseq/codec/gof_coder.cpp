@@ -62,8 +62,9 @@ std::vector<SpatialFrame> hf_spatial_frames(GofPayload& g, const GofLayout& layo
 }
 
 double stream_work_estimate(uint32_t stream, size_t frames) {
-  // Per frame, measured on samba's decoding: coarser levels have more
-  // nonzero coefficients, LF frames the most per frame but few frames.
+  // Per frame: coarser levels have more nonzero coefficients, LF frames the
+  // most per frame but few frames (docs/DECISIONS.md, "Stream scheduling
+  // estimates").
   const double per_frame = stream == 0 ? 2.3 : 0.8 * std::pow(1.45, static_cast<double>(stream - 1));
   return per_frame * static_cast<double>(frames);
 }
@@ -202,7 +203,7 @@ void GofDecoding::set_first_frame(std::span<const float> first_frame) {
 
 double GofDecoding::cost(uint32_t k, uint32_t vertex_count) const {
   // Decoding time grows with the stream's bytes and its vertex-frames
-  // (measured on samba: about 5 vertex-frames per byte).
+  // (docs/DECISIONS.md, "Stream scheduling estimates").
   const size_t frame_count = k == 0 ? chunk_lf_frames(layout, payload.index == 0).size() : layout.hf[k - 1].size();
   return 5.0 * static_cast<double>(streams[k].size()) + static_cast<double>(frame_count) * vertex_count;
 }

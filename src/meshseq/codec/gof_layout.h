@@ -16,7 +16,7 @@
 // cubic interpolation, H[t] = x[t] - (9 (x[t-s] + x[t+s]) - x[t-3s] - x[t+3s])
 // / 16) wherever all four frames lie in the GOF and its look-ahead; elsewhere
 // it keeps the two-tap rule. Smooth motion leaves far smaller coefficients
-// (measured: 15-40 % lower RMS at the two finest levels).
+// (docs/DECISIONS.md, "Four-tap temporal prediction").
 #pragma once
 
 #include <cstdint>

@@ -54,7 +54,8 @@ inline void gather(const int32_t* vertex_layout, const CodingGraph& g, int32_t* 
 }
 // In vertex order: the writes go in sequence to `out` (a frame of the GOF's
 // buffer, not in cache), the reads at random from the frame just coded
-// (in cache); the other way round costs a tenth of the decoding time.
+// (in cache); the other way round is much slower (docs/DECISIONS.md,
+// "Decoder speed").
 inline void scatter(const int32_t* position_layout, const CodingGraph& g, int32_t* out) {
   for (size_t i = 0; i < g.position.size(); ++i) {
     const int32_t* v = position_layout + 3 * size_t{g.position[i]};

@@ -28,8 +28,7 @@ inline uint32_t residual_cost(int64_t r) {
 
 // Residuals within 0.5 + kDeadZone steps of the prediction are coded as
 // zero: a zero costs a fraction of a bit where +-1 costs several, and the
-// extra error is small (measured: 3-8 % fewer bits at equal KG error on the
-// four test sequences, best between 0.08 and 0.15).
+// extra error is small (docs/DECISIONS.md, "Dead zone").
 constexpr double kDeadZone = 0.12;
 
 }  // namespace

@@ -3,8 +3,9 @@
 // decoder checks before it decodes anything.
 //
 //   magic (8 bytes) "\x89MSQ\r\n\x1a\n", u16 format version, u16 reserved (0)
-//   chunk 'H' header, chunk 'C' connectivity, chunks 'G' (one per GOF),
-//   chunk 'I' index, trailer: u64 offset of the 'I' chunk, "MSQ$"
+//   chunk 'H' header, chunk 'C' connectivity, chunks 'G' (one per GOF,
+//   gof_chunk.h), chunk 'I' index, optionally chunk 'M' (model_chunk.h),
+//   trailer: u64 offset of the 'I' chunk, "MSQ$"
 //
 // Every chunk: u8 type, u32 payload length, payload, u32 CRC-32 of type,
 // length and payload. All integers little endian. The decoder checks every
@@ -75,12 +76,6 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload);
 // The chunk `payload` framed as `type`.
 std::vector<uint8_t> framed_chunk(ChunkType type, std::span<const uint8_t> payload);
-
-struct ChunkRef {
-  ChunkType type;
-  uint64_t offset;  // of the chunk's type byte
-  uint32_t payload_length;
-};
 
 // Reads and checks (CRC, length, type) the chunk at `offset`; the payload
 // goes to `payload`. Messages name the source and the offset.

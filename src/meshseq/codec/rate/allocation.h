@@ -39,7 +39,7 @@ struct SubbandModel {
   GgdFit fit;  // of the coefficients (LF: of their spatial differences)
   // Of what the entropy coder sees when a prediction precedes it (the
   // default profile's spatial DPCM): the rate comes from this, the
-  // distortion from `fit` (measured closer to the truth than the residuals'
+  // distortion from `fit` (closer to the truth than the residuals'
   // distribution, which ignores how DPCM errors spread to the neighbours).
   std::optional<GgdFit> rate_fit;
   double count = 0.0;       // coefficients of the subband in the chunk
@@ -79,11 +79,10 @@ Allocation allocate_for_lambda(const AllocationProblem& p, double lambda);
 
 // The default profile's steps: one step sqrt(lambda) for every subband,
 // scaled by w_b^-kWeightExponent (finer where the synthesis amplifies
-// errors), with the same models for the bits and the error. On the four test
-// sequences it matched the per-subband search above at KG 0.1-0.5 % (within
-// 1 %), beat one plain step for all subbands by 2-6 %, and unlike the search
-// it cannot be misled at low rates where the DPCM rate model is least exact
-// (docs/DECISIONS.md).
+// errors), with the same models for the bits and the error: as good as the
+// per-subband search above, and unlike it not misled at low rates where the
+// DPCM rate model is least exact (docs/DECISIONS.md, "Steps: one step scaled
+// by the synthesis weights").
 inline constexpr double kWeightExponent = 0.35;
 Allocation allocate_weighted(const AllocationProblem& p, double lambda);
 

@@ -6,9 +6,9 @@
 // section 4 spends it inside the GOF.
 //
 // Default profile: two passes. Equal budgets per GOF starve the GOFs with the
-// most motion (on chicken, KG error 0.83 % at 4 bpvf against 0.28 % with one
-// multiplier for every GOF): the rate-distortion optimum over the sequence
-// has one Lagrange multiplier lambda for all GOFs. The first pass reads the
+// most motion (docs/DECISIONS.md, "Rate control across GOFs"): the
+// rate-distortion optimum over the sequence has one Lagrange multiplier
+// lambda for all GOFs. The first pass reads the
 // sequence once more (still one GOF in memory) and keeps every GOF's
 // modelled bits and error as functions of lambda, each calibrated by coding
 // the GOF once at a reference multiplier (the models' bias differs between
