@@ -64,7 +64,7 @@ fi
 [ $build_only = 0 ] || exit 0
 
 # Per target: the largest single allocation a correct run can make (the
-# decoder targets use DecoderLimits scaled down, see msq_decoder_target.cpp;
+# decoder targets use DecodeOptions scaled down, see msq_decoder_target.cpp;
 # every count is checked against those or against the input size before it
 # is allocated), the input size, and the time one input may take.
 malloc_mb() {

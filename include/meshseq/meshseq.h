@@ -8,9 +8,9 @@
 // Conventions, everywhere below:
 // - Errors: no exception leaves the library. A function that can fail
 //   returns a Status (or a StatusOr<T>, a T or a Status) whose message is one
-//   line naming the place: "walk.msq: GOF 3 (offset 81236): HF level 2
-//   stream corrupt at frame 5, vertex 117". Memory that cannot be had is a
-//   kOutOfMemory Status, not std::bad_alloc.
+//   line naming the place: "walk.msq: GOF 2 (offset 26965): GOF HF level 1
+//   stream corrupt at frame 91, x: unknown predictor 7". Memory that cannot
+//   be had is a kOutOfMemory Status, not std::bad_alloc.
 // - Untrusted input: a .msq file may be truncated, corrupted or hostile. The
 //   decoder checks every count against DecodeOptions' limits and against the
 //   bytes present before it allocates, verifies every chunk's CRC, and never

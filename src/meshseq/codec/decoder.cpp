@@ -222,16 +222,20 @@ Decoder& Decoder::operator=(Decoder&&) noexcept = default;
 Decoder::~Decoder() = default;
 
 StatusOr<Decoder> Decoder::open(std::span<const uint8_t> bytes, const DecodeOptions& options, const std::string& name) {
-  MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<Impl> impl,
-                           Impl::open(std::make_unique<MemoryByteSource>(bytes, name), options));
-  return Decoder(std::move(impl));
+  return no_throw(name, [&]() -> StatusOr<Decoder> {
+    MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<Impl> impl,
+                             Impl::open(std::make_unique<MemoryByteSource>(bytes, name), options));
+    return Decoder(std::move(impl));
+  });
 }
 
 StatusOr<Decoder> Decoder::open_file(const std::string& path, const DecodeOptions& options) {
-  MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
-  MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<Impl> impl,
-                           Impl::open(std::make_unique<InputFile>(std::move(file)), options));
-  return Decoder(std::move(impl));
+  return no_throw(path, [&]() -> StatusOr<Decoder> {
+    MESHSEQ_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
+    MESHSEQ_ASSIGN_OR_RETURN(std::unique_ptr<Impl> impl,
+                             Impl::open(std::make_unique<InputFile>(std::move(file)), options));
+    return Decoder(std::move(impl));
+  });
 }
 
 const Header& Decoder::header() const { return impl_->header(); }
