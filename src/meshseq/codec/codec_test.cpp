@@ -218,6 +218,19 @@ size_t varint_size(uint64_t v) {
   return n;
 }
 
+// `bytes` with byte `at` of GOF g's chunk flipped and the chunk's CRC made
+// right again (so the damage reaches the stream decoders).
+std::vector<uint8_t> flip(const std::vector<uint8_t>& bytes, uint32_t g, size_t at) {
+  const size_t chunk = chunk_offsets(bytes)[2 + g];
+  uint32_t length = 0;
+  std::memcpy(&length, &bytes[chunk + 1], 4);
+  std::vector<uint8_t> out = bytes;
+  out[at] ^= 0xA5;
+  const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
+  std::memcpy(&out[chunk + 5 + length], &crc, 4);
+  return out;
+}
+
 // `bytes` with stream `stream` (0 LF, j HF level j) of GOF g damaged so that
 // the stream decoder fails, the chunk's CRC made right again.
 std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g, uint32_t stream) {
@@ -236,10 +249,7 @@ std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g
   const size_t size = stream == 0 ? info.lf_bytes : info.hf_bytes[stream - 1];
   EXPECT_GT(size, 4u);
   for (size_t at = end - size; at < end; ++at) {
-    std::vector<uint8_t> out = bytes;
-    out[at] ^= 0xA5;
-    const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
-    std::memcpy(&out[chunk + 5 + length], &crc, 4);
+    const std::vector<uint8_t> out = flip(bytes, g, at);
     std::vector<uint8_t> payload(out.begin() + static_cast<std::ptrdiff_t>(chunk + 5),
                                  out.begin() + static_cast<std::ptrdiff_t>(chunk + 5 + length));
     auto parsed =
@@ -321,19 +331,6 @@ TEST(Codec, PipelinedDecodingOfTinyGofsIsExactEveryTime) {
     }
     EXPECT_EQ(wrong, 0) << (profile == Profile::kPaper ? "paper" : "default");
   }
-}
-
-// `bytes` with byte `at` of GOF g's chunk flipped and the chunk's CRC made
-// right again (so the damage reaches the stream decoders).
-std::vector<uint8_t> flip(const std::vector<uint8_t>& bytes, uint32_t g, size_t at) {
-  const size_t chunk = chunk_offsets(bytes)[2 + g];
-  uint32_t length = 0;
-  std::memcpy(&length, &bytes[chunk + 1], 4);
-  std::vector<uint8_t> out = bytes;
-  out[at] ^= 0xA5;
-  const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
-  std::memcpy(&out[chunk + 5 + length], &crc, 4);
-  return out;
 }
 
 // A damaged stream is named with the place its decoder stopped: the frame
