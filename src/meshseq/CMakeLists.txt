@@ -8,7 +8,8 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(meshseq_dec STATIC)
-target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/src)
+# include/: the public header (meshseq/meshseq.h), part of both libraries.
+target_include_directories(meshseq_dec PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
 # The compiled fmt: header-only fmt compiles its implementation again in
 # every file that formats (docs/DECISIONS.md "Build and test time"). The WASM
 # build's fmt::fmt is header-only (web/wasm/fmt).

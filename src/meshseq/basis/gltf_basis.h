@@ -20,7 +20,7 @@
 // Rate control searches Delta: --kg E makes the KG error of what a viewer
 // shows (measured by reading the file back) E within 3 %, --bpvf R makes the
 // file (every byte) R within 1 % (or 0.5 % of its size) -- the .msq
-// encoder's final tolerances (codec/enc_rate_control.cpp); --quality Q sets
+// encoder's final tolerances (codec/rate/rate_controller.cpp); --quality Q sets
 // Delta = bounding-box diagonal x 2^-Q. Where the target cannot be met that
 // closely (--gltf-compression none has no quantizer: only K and the keys
 // move), the nearest file on the right side is kept: the smallest with an

@@ -3,10 +3,12 @@
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <regex>
 
-#include "meshseq/codec/container.h"
 #include "meshseq/codec/decoder.h"
 #include "meshseq/codec/encoder.h"
+#include "meshseq/codec/format/container.h"
+#include "meshseq/codec/format/gof_chunk.h"
 #include "meshseq/core/crc32.h"
 #include "meshseq/sample/sample.h"
 #include "meshseq/testing/testing.h"
@@ -17,13 +19,13 @@ namespace {
 using testing::CollectSink;
 
 std::vector<float> decode_all(std::span<const uint8_t> bytes, Decoder** out = nullptr) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "test.msq"));
+  auto d = Decoder::open(bytes, {}, "test.msq");
   EXPECT_TRUE(d.ok()) << d.status().message();
   if (!d.ok()) return {};
-  std::vector<float> all((*d)->info().floats_per_frame() * (*d)->info().frame_count);
-  for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-    Status s = (*d)->read_frame(
-        k, std::span<float>(all).subspan(k * (*d)->info().floats_per_frame(), (*d)->info().floats_per_frame()));
+  std::vector<float> all(d->info().floats_per_frame() * d->info().frame_count);
+  for (uint32_t k = 0; k < d->info().frame_count; ++k) {
+    Status s =
+        d->read_frame(k, std::span<float>(all).subspan(k * d->info().floats_per_frame(), d->info().floats_per_frame()));
     EXPECT_TRUE(s.ok()) << s.message();
   }
   (void)out;
@@ -85,12 +87,12 @@ TEST(Codec, RandomAccessEqualsSequentialDecoding) {
   o.gof = 16;
   ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
   std::vector<float> sequential = decode_all(bytes);
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "x.msq"));
+  auto d = Decoder::open(bytes, {}, "x.msq");
   ASSERT_TRUE(d.ok());
   const size_t stride = s.info.floats_per_frame();
   std::vector<float> frame(stride);
   for (uint32_t k : {69u, 3u, 40u, 16u, 15u, 48u, 0u, 33u}) {
-    ASSERT_TRUE((*d)->read_frame(k, frame).ok());
+    ASSERT_TRUE(d->read_frame(k, frame).ok());
     EXPECT_EQ(std::memcmp(frame.data(), sequential.data() + k * stride, stride * sizeof(float)), 0) << k;
   }
 }
@@ -133,11 +135,11 @@ std::vector<size_t> chunk_offsets(const std::vector<uint8_t>& b) {
 }
 
 Status open_and_decode(const std::vector<uint8_t>& bytes) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "bad.msq"));
+  auto d = Decoder::open(bytes, {}, "bad.msq");
   if (!d.ok()) return d.status();
-  std::vector<float> frame((*d)->info().floats_per_frame());
-  for (uint32_t k = 0; k < (*d)->info().frame_count; ++k) {
-    MESHSEQ_RETURN_IF_ERROR((*d)->read_frame(k, frame));
+  std::vector<float> frame(d->info().floats_per_frame());
+  for (uint32_t k = 0; k < d->info().frame_count; ++k) {
+    MESHSEQ_RETURN_IF_ERROR(d->read_frame(k, frame));
   }
   return {};
 }
@@ -191,11 +193,11 @@ TEST(Codec, DamagedFilesGiveClearErrors) {
 // the GOF-by-GOF decoder (threads = 1): equal frames and equal errors, in
 // order and with jumps, for damaged streams whose chunk CRC is right.
 std::unique_ptr<Decoder> open_with_threads(const std::vector<uint8_t>& bytes, uint32_t threads) {
-  DecoderLimits limits;
+  DecodeOptions limits;
   limits.threads = threads;
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "p.msq"), limits);
+  auto d = Decoder::open(bytes, limits, "p.msq");
   EXPECT_TRUE(d.ok()) << d.status().message();
-  return d.ok() ? std::move(*d) : nullptr;
+  return d.ok() ? std::make_unique<Decoder>(std::move(*d)) : nullptr;
 }
 
 // Reads `frames` in turn: each frame's values, or its error message.
@@ -216,14 +218,27 @@ size_t varint_size(uint64_t v) {
   return n;
 }
 
+// `bytes` with byte `at` of GOF g's chunk flipped and the chunk's CRC made
+// right again (so the damage reaches the stream decoders).
+std::vector<uint8_t> flip(const std::vector<uint8_t>& bytes, uint32_t g, size_t at) {
+  const size_t chunk = chunk_offsets(bytes)[2 + g];
+  uint32_t length = 0;
+  std::memcpy(&length, &bytes[chunk + 1], 4);
+  std::vector<uint8_t> out = bytes;
+  out[at] ^= 0xA5;
+  const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
+  std::memcpy(&out[chunk + 5 + length], &crc, 4);
+  return out;
+}
+
 // `bytes` with stream `stream` (0 LF, j HF level j) of GOF g damaged so that
 // the stream decoder fails, the chunk's CRC made right again.
 std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g, uint32_t stream) {
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "p.msq"));
+  auto d = Decoder::open(bytes, {}, "p.msq");
   EXPECT_TRUE(d.ok());
-  auto report = (*d)->report();
+  auto report = d->report();
   EXPECT_TRUE(report.ok());
-  const FileReport::Gof& info = report->gofs[g];
+  const GofReport& info = report->gofs[g];
   const size_t chunk = chunk_offsets(bytes)[2 + g];
   uint32_t length = 0;
   std::memcpy(&length, &bytes[chunk + 1], 4);
@@ -234,17 +249,15 @@ std::vector<uint8_t> damage_stream(const std::vector<uint8_t>& bytes, uint32_t g
   const size_t size = stream == 0 ? info.lf_bytes : info.hf_bytes[stream - 1];
   EXPECT_GT(size, 4u);
   for (size_t at = end - size; at < end; ++at) {
-    std::vector<uint8_t> out = bytes;
-    out[at] ^= 0xA5;
-    const uint32_t crc = crc32(std::span<const uint8_t>(out).subspan(chunk, 5 + size_t{length}));
-    std::memcpy(&out[chunk + 5 + length], &crc, 4);
+    const std::vector<uint8_t> out = flip(bytes, g, at);
     std::vector<uint8_t> payload(out.begin() + static_cast<std::ptrdiff_t>(chunk + 5),
                                  out.begin() + static_cast<std::ptrdiff_t>(chunk + 5 + length));
-    auto parsed = start_gof_decoding(payload, (*d)->header(), g, {}, (*d)->coding_graph(), DecodeDepth::kFraming);
+    auto parsed =
+        start_gof_decoding(payload, d->impl().file_header(), g, {}, d->impl().coding_graph(), DecodeDepth::kFraming);
     EXPECT_TRUE(parsed.ok());
     // Kept when the GOF-by-GOF decoder fails on this stream.
     auto fresh = open_with_threads(out, 1);
-    const uint32_t frame = g * (*d)->header().gof_size;
+    const uint32_t frame = g * d->impl().file_header().gof_size;
     const std::vector<uint32_t> one = {frame};
     const std::string what = stream == 0 ? "LF stream corrupt" : fmt::format("HF level {} stream corrupt", stream);
     if (read_frames(*fresh, one)[0].find(what) != std::string::npos) return out;
@@ -320,6 +333,110 @@ TEST(Codec, PipelinedDecodingOfTinyGofsIsExactEveryTime) {
   }
 }
 
+// A damaged stream is named with the place its decoder stopped: the frame
+// (numbered in the sequence, within the GOF or its look-ahead), the vertex
+// and the axis where the check concerns them, and why; or, when every
+// symbol decoded, what is wrong with its end. The GOF-by-GOF decoder and the
+// pipeline say the same.
+TEST(Codec, CorruptStreamsNameTheirStreamFrameVertexAndAxis) {
+  Sequence s = testing::make_wave_sequence(7, 6, 40);
+  const uint32_t g = 1, gof = 16;
+  for (Profile profile : {Profile::kDefault, Profile::kPaper}) {
+    auto src = make_memory_source(s);
+    std::vector<uint8_t> bytes;
+    EncoderOptions o;
+    o.gof = gof;
+    o.profile = profile;
+    o.quality = 11;
+    ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
+    auto d = Decoder::open(bytes, {}, "p.msq");
+    ASSERT_TRUE(d.ok());
+    auto report = d->report();
+    ASSERT_TRUE(report.ok());
+    const GofReport& info = report->gofs[g];
+    const size_t chunk = chunk_offsets(bytes)[2 + g];
+    uint32_t length = 0;
+    std::memcpy(&length, &bytes[chunk + 1], 4);
+    for (uint32_t stream : {0u, 1u, 4u}) {
+      size_t end = chunk + 5 + length;
+      for (size_t j = info.hf_bytes.size(); j > stream; --j) {
+        end -= info.hf_bytes[j - 1] + varint_size(info.hf_bytes[j - 1]);
+      }
+      const size_t size = stream == 0 ? info.lf_bytes : info.hf_bytes[stream - 1];
+      const std::string name = stream == 0 ? "LF" : fmt::format("HF level {}", stream);
+      const std::regex place("p\\.msq: GOF 1 \\(offset [0-9]+\\): GOF " + name +
+                             " stream corrupt at (frame ([0-9]+)(, vertex ([0-9]+))?(, [xyz])?|its end): .+");
+      int positioned = 0, failed = 0;
+      for (size_t at = end - size; at < end; ++at) {
+        const std::vector<uint8_t> bad = flip(bytes, g, at);
+        const std::vector<uint32_t> frame = {g * gof};
+        const std::string alone = read_frames(*open_with_threads(bad, 1), frame)[0];
+        if (alone.find("stream corrupt") == std::string::npos) continue;
+        ++failed;
+        std::smatch m;
+        ASSERT_TRUE(std::regex_search(alone, m, place)) << alone;
+        EXPECT_EQ(read_frames(*open_with_threads(bad, 2), frame)[0], alone);
+        if (m[2].matched) {
+          ++positioned;
+          const uint32_t f = static_cast<uint32_t>(std::stoul(m[2].str()));
+          EXPECT_GE(f, g * gof) << alone;
+          EXPECT_LE(f, (g + 1) * gof) << alone;  // the look-ahead at most
+          if (m[4].matched) {
+            EXPECT_LT(std::stoul(m[4].str()), s.info.vertex_count) << alone;
+          }
+        }
+      }
+      EXPECT_GT(failed, 0) << name;
+      // The default profile's checks (predictor symbols, residual and value
+      // ranges) trip inside the stream; the paper's coder accepts nearly any
+      // symbols, and its damage shows at the stream's end.
+      if (profile == Profile::kDefault) {
+        EXPECT_GT(positioned, 0) << name << ": no damage located";
+      }
+    }
+  }
+}
+
+// The labels and displacement vectors of the paper profile's clusters.
+TEST(Codec, CorruptCompensationStreamsNameThePlace) {
+  Sequence s = testing::make_wave_sequence(8, 6, 20);
+  auto src = make_memory_source(s);
+  std::vector<uint8_t> bytes;
+  EncoderOptions o;
+  o.profile = Profile::kPaper;
+  o.clusters = 4;
+  ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
+  const size_t chunk = chunk_offsets(bytes)[2];
+  uint32_t length = 0;
+  std::memcpy(&length, &bytes[chunk + 1], 4);
+  const std::vector<uint8_t> payload(bytes.begin() + static_cast<std::ptrdiff_t>(chunk + 5),
+                                     bytes.begin() + static_cast<std::ptrdiff_t>(chunk + 5 + length));
+  auto d = Decoder::open(bytes, {}, "c.msq");
+  ASSERT_TRUE(d.ok());
+  auto c = parse_gof_chunk(payload, d->impl().file_header(), 0);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  ASSERT_EQ(c->cluster_mode, ClusterMode::kNew);
+  const std::regex labels("GOF cluster labels corrupt at (vertex [0-9]+: label [0-9]+ of 4 clusters|its end: .+)");
+  const std::regex vectors("GOF displacement vectors corrupt at (frame [0-9]+(, [xyz])?|its end): .+");
+  int label_failures = 0, vector_failures = 0;
+  const size_t labels_at = chunk + 5 + static_cast<size_t>(c->labels.data() - payload.data());
+  for (size_t at = labels_at; at < labels_at + c->labels.size(); ++at) {
+    Status st = open_and_decode(flip(bytes, 0, at));
+    if (st.message().find("labels corrupt") == std::string::npos) continue;
+    ++label_failures;
+    EXPECT_TRUE(std::regex_search(st.message(), labels)) << st.message();
+  }
+  const size_t vectors_at = chunk + 5 + static_cast<size_t>(c->displacements.data() - payload.data());
+  for (size_t at = vectors_at; at < vectors_at + c->displacements.size(); ++at) {
+    Status st = open_and_decode(flip(bytes, 0, at));
+    if (st.message().find("vectors corrupt") == std::string::npos) continue;
+    ++vector_failures;
+    EXPECT_TRUE(std::regex_search(st.message(), vectors)) << st.message();
+  }
+  EXPECT_GT(label_failures, 0);
+  EXPECT_GT(vector_failures, 0);
+}
+
 }  // namespace
 }  // namespace meshseq::codec
 
@@ -332,21 +449,23 @@ TEST(Codec, DroppingTheVertexOrderRenumbersFacesAndFramesAlike) {
   Sequence s = make_sample_animation({12, 10, 20});
   auto src = make_memory_source(s);
   EncoderOptions o;
-  o.connectivity.keep_vertex_order = false;
+  o.keep_vertex_order = false;
   o.quality = 12;
   std::vector<uint8_t> bytes;
   CollectSink recon;
   auto r = encode_memory(*src, &bytes, o, &recon);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  EXPECT_EQ(r->bits.permutation, 0u);
-  auto enc = connectivity::encode(s.connectivity, o.connectivity);
+  EXPECT_EQ(r->report.parts.permutation, 0u);
+  connectivity::EncodeOptions co;
+  co.keep_vertex_order = false;
+  auto enc = connectivity::encode(s.connectivity, co);
   ASSERT_TRUE(enc.ok());
   const std::vector<uint32_t>& to_input = enc->decoded_to_input;
   ASSERT_EQ(to_input.size(), s.info.vertex_count);
-  auto d = Decoder::open(std::make_unique<MemoryByteSource>(bytes, "nv.msq"));
+  auto d = Decoder::open(bytes, {}, "nv.msq");
   ASSERT_TRUE(d.ok()) << d.status().message();
   // Faces: the input's, renumbered.
-  Connectivity mapped = *(*d)->connectivity();
+  Connectivity mapped = *d->connectivity();
   for (Triangle& t : mapped.triangles) {
     for (uint32_t& v : t) v = to_input[v];
   }
@@ -356,7 +475,7 @@ TEST(Codec, DroppingTheVertexOrderRenumbersFacesAndFramesAlike) {
   std::vector<float> frame(stride);
   const double tolerance = 8 * r->header.bbox_diagonal * std::exp2(-12.0);
   for (uint32_t k = 0; k < s.info.frame_count; ++k) {
-    ASSERT_TRUE((*d)->read_frame(k, frame).ok());
+    ASSERT_TRUE(d->read_frame(k, frame).ok());
     ASSERT_EQ(std::memcmp(frame.data(), recon.frames.data() + k * stride, stride * sizeof(float)), 0);
     for (size_t v = 0; v < s.info.vertex_count; ++v) {
       for (size_t a = 0; a < 3; ++a) {

@@ -16,9 +16,9 @@
 // Both put the look-ahead where the compensated GOF is. Subtracting only
 // V_{T+1->T} (eq. 6 read literally) leaves the look-ahead where the
 // uncompensated frame T was and makes every level's last HF frame absorb the
-// whole GOF's motion; measured on chicken it makes compensation lose to no
-// compensation (docs/DECISIONS.md), contradicting the paper's own results, so
-// it is not what the paper meant.
+// whole GOF's motion: compensation then loses to none, contradicting the
+// paper's own results (docs/DECISIONS.md, "The look-ahead frame's
+// compensation"), so it is not what the paper meant.
 //
 // The vectors are quantized with a step both sides know and coded
 // losslessly; compensation and its inverse use the dequantized vectors, so
@@ -28,6 +28,8 @@
 #include <cstdint>
 #include <span>
 #include <vector>
+
+#include "meshseq/codec/stream_fault.h"
 
 namespace meshseq::codec {
 
@@ -53,6 +55,23 @@ struct Displacements {
     return static_cast<float>(v) * step;
   }
 };
+
+// The streams of a GOF chunk. Labels: each vertex's label, in coding
+// order, down a binary tree of contexts selected by the previous vertex's
+// label. Displacement vectors: per cluster and axis, predicted in time
+// (linear extrapolation of the positions relative to frame 0; the look-ahead
+// vector relative to the last frame, a one-frame motion, by the last
+// one-frame motion), residuals coded with adaptive Exp-Golomb codes.
+// Decoding fails (false, the fault in `*fault`) on corrupt or truncated
+// data: a label beyond the clusters, a vector beyond +-kMaxQuantized, bytes
+// left over.
+std::vector<uint8_t> encode_labels(std::span<const uint8_t> labels, uint32_t clusters, std::span<const uint32_t> order);
+bool decode_labels(std::span<const uint8_t> bytes, uint32_t clusters, std::span<const uint32_t> order,
+                   std::vector<uint8_t>* labels, StreamFault* fault);
+// `d` holds the vectors (decoding: its clusters, frames and q sized).
+std::vector<uint8_t> encode_displacements(const Displacements& d, uint32_t gof_frames, bool lookahead_from_last);
+bool decode_displacements(std::span<const uint8_t> bytes, uint32_t gof_frames, bool lookahead_from_last,
+                          Displacements* d, StreamFault* fault);
 
 // frames[t] -= V_t(label) (sign = -1, the encoder) or += (sign = +1, the
 // decoder), for t = 1..count-1; frame buffer of `stride` = 3V floats per frame.

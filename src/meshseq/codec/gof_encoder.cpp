@@ -1,4 +1,4 @@
-#include "meshseq/codec/enc_gof.h"
+#include "meshseq/codec/gof_encoder.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,25 +6,21 @@
 #include <limits>
 #include <numeric>
 
-#include "meshseq/codec/coefficient_coder.h"
-#include "meshseq/codec/enc_clusters.h"
+#include "meshseq/codec/compensation_encoder.h"
 #include "meshseq/codec/lifting.h"
+#include "meshseq/codec/paper_coefficient_coder.h"
+#include "meshseq/codec/quantization.h"
+#include "meshseq/codec/reconstruction.h"
+#include "meshseq/codec/spatial_quantizer.h"
 #include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {
-namespace {
-
-inline int32_t quantize_value(float v, float step) {
-  const double k = std::nearbyint(static_cast<double>(v) / static_cast<double>(step));
-  return static_cast<int32_t>(std::clamp(k, -static_cast<double>(kMaxQuantized), static_cast<double>(kMaxQuantized)));
-}
-
-}  // namespace
 
 GofEncoder::GofEncoder(const FileHeader& header, const Connectivity& connectivity, std::span<const uint32_t> traversal,
-                       double quality)
+                       double quality, unsigned threads)
     : h_(header),
       quality_(quality),
+      threads_(threads),
       stride_(size_t{header.vertex_count} * 3),
       graph_(coding_graph_for(header, connectivity, traversal)) {}
 
@@ -134,54 +130,52 @@ double GofEncoder::side_bits(const GofPayload& g, const GofLayout& layout) const
   probe.steps.hf.assign(h_.levels, {1.0f, 1.0f, 1.0f});
   probe.q.assign((size_t{layout.frames} + 1) * stride_, 0);
   ByteWriter w;
-  append_chunk(w, ChunkType::kGof, encode_gof_payload(probe, layout, h_, graph_, {}));
+  append_chunk(w, ChunkType::kGof, encode_gof_payload(probe, layout, h_, graph_, {}, threads_));
   const size_t streams = std::accumulate(probe.hf_bytes.begin(), probe.hf_bytes.end(), probe.lf_bytes);
   return 8.0 * static_cast<double>(w.size() - streams);
 }
 
-void GofEncoder::set_uniform_steps(GofPayload& g) const {
+GofSteps GofEncoder::uniform_steps() const {
   const float step = std::max(h_.bbox_diagonal, 1e-30f) * static_cast<float>(std::exp2(-quality_));
-  g.steps.lf = {step, step, step};
-  g.steps.hf.assign(h_.levels, {step, step, step});
+  GofSteps s;
+  s.lf = {step, step, step};
+  s.hf.assign(h_.levels, {step, step, step});
+  return s;
 }
 
-// The decoder's range for quantized values is +-kMaxQuantized (paper) or
-// +-kMaxSpatialValue in 1/16 steps (default); a value beyond it would be
-// clamped, silently wrong. So no step is finer than the largest magnitude of
-// its subband allows (with a factor 2 to spare: LF differences of the paper
-// profile span twice the values, DPCM rounds around predictions), which only
-// binds for degenerate input (a first frame of one point, a mesh far from the
-// origin for its size) or --quality near its maximum. A step that is not a
-// positive number (an unreachable rate target drives the allocation to
-// infinity) becomes one that codes the subband as zeros.
+CodedGof GofEncoder::code(const GofPayload& prepared, const GofSteps& steps, const GofLayout& layout,
+                          const Carry& carry, std::span<const float> originals) const {
+  CodedGof c;
+  c.payload = prepared;
+  c.payload.steps = steps;
+  quantize(c.payload, layout, carry);
+  const std::span<const float> first_frame =
+      prepared.index == 0 ? std::span<const float>() : std::span<const float>(carry.reconstructed);
+  c.chunk = framed_chunk(ChunkType::kGof, encode_gof_payload(c.payload, layout, h_, graph_, first_frame, threads_));
+  reconstruct(c.payload, layout, carry, c.recon);
+  for (size_t i = 0; i < originals.size(); ++i) {
+    const double d = double{originals[i]} - c.recon[i];
+    c.error += d * d;
+  }
+  return c;
+}
+
+// A step too fine for the decoder's value range (the quantized values
+// would be clamped, silently wrong), or not a positive number (an
+// unreachable rate target drives the allocation to infinity) is made usable
+// (quantization.h, bound_step()).
 void GofEncoder::bound_steps(GofPayload& g, const GofLayout& layout, const Carry& carry) const {
-  const double range =
-      h_.profile == Profile::kPaper ? kMaxQuantized / 2.0 : static_cast<double>(kMaxSpatialValue / kFractionOne) / 2.0;
-  auto bound = [&](float& step, const std::vector<const float*>& frames, size_t axis) {
-    double peak = 0.0;
-    for (const float* f : frames) {
-      for (size_t i = axis; i < stride_; i += 3) peak = std::max(peak, std::fabs(double{f[i]}));
-    }
-    const double lo = peak / range;
-    double s = step;
-    if (!(s >= lo)) s = lo;
-    if (!(s <= std::numeric_limits<float>::max())) s = std::max(2.0 * peak, lo);
-    // The decoder's largest step (the subband is all zeros long before).
-    s = std::min(s, double{kMaxStep});
-    step = s > 0.0 ? static_cast<float>(s) : 1.0f;
-    if (static_cast<double>(step) < lo) step = std::nextafter(step, std::numeric_limits<float>::infinity());
-  };
   std::vector<const float*> lf;
   for (uint32_t t : chunk_lf_frames(layout, g.index == 0)) {
     lf.push_back(t == layout.frames ? carry.original.data() : coefficients_.data() + size_t{t} * stride_);
   }
   // The default profile's first LF frame refers to frame 0 on the LF grid.
   if (h_.profile != Profile::kPaper && g.index > 0) lf.push_back(carry.reconstructed.data());
-  for (size_t a = 0; a < 3; ++a) bound(g.steps.lf[a], lf, a);
+  for (size_t a = 0; a < 3; ++a) bound_step(g.steps.lf[a], lf, stride_, a, h_.profile);
   for (uint32_t j = 1; j <= layout.levels; ++j) {
     std::vector<const float*> hf;
     for (const HfFrame& f : layout.hf[j - 1]) hf.push_back(coefficients_.data() + size_t{f.t} * stride_);
-    for (size_t a = 0; a < 3; ++a) bound(g.steps.hf[j - 1][a], hf, a);
+    for (size_t a = 0; a < 3; ++a) bound_step(g.steps.hf[j - 1][a], hf, stride_, a, h_.profile);
   }
 }
 
@@ -196,7 +190,7 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
   }
   g.q.assign((size_t{layout.frames} + 1) * stride_, 0);
   const std::vector<int32_t> reference =
-      g.index == 0 ? std::vector<int32_t>() : lf_reference(carry.reconstructed, g.steps.lf);
+      g.index == 0 ? std::vector<int32_t>() : to_fixed_point(carry.reconstructed, g.steps.lf);
   // Each stream's DPCM is independent of the others: at once.
   g.predictors.assign(size_t{layout.frames} + 1, Predictors{});
   std::vector<std::vector<SpatialFrame>> streams;
@@ -214,7 +208,7 @@ void GofEncoder::quantize(GofPayload& g, const GofLayout& layout, const Carry& c
   for (size_t k = 0; k < streams.size(); ++k) {
     costs.push_back(stream_work_estimate(static_cast<uint32_t>(k), streams[k].size()));
   }
-  run_all(tasks, costs);
+  run_all(tasks, costs, threads_);
 }
 
 void GofEncoder::reconstruct(const GofPayload& g, const GofLayout& layout, const Carry& carry,
@@ -243,7 +237,7 @@ void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, HugeVector<f
   }
   const uint32_t clusters = use ? h_.clusters : 1;
   if (clusters > 1) {
-    std::vector<uint8_t> labels = cluster_trajectories(frames, stride_, reference, clusters);
+    std::vector<uint8_t> labels = cluster_trajectories(frames, stride_, reference, clusters, threads_);
     if (labels == carry.labels) {
       g.cluster_mode = ClusterMode::kPrevious;
     } else {
@@ -270,10 +264,7 @@ void GofEncoder::compensate(GofPayload& g, const GofLayout& layout, HugeVector<f
 
 void GofEncoder::quantize_frame(GofPayload& g, std::span<const float> values, uint32_t t,
                                 const std::array<float, 3>& step) const {
-  int32_t* q = g.q.data() + size_t{t} * stride_;
-  for (size_t i = 0; i < stride_; i += 3) {
-    for (size_t a = 0; a < 3; ++a) q[i + a] = quantize_value(values[i + a], step[a]);
-  }
+  codec::quantize_frame(values, step, g.q.data() + size_t{t} * stride_);
 }
 
 std::span<const float> GofEncoder::frame(const HugeVector<float>& frames, uint32_t t) const {
