@@ -9,11 +9,23 @@ option(MESHSEQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(MESHSEQ_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 option(MESHSEQ_DECODER_ONLY "Build only the decoder library (used for the WASM build)" OFF)
 option(MESHSEQ_PCH "Precompiled headers for the libraries and the tests (faster builds)" ON)
+# BUILD_SHARED_LIBS (CMake's own, OFF by default): the two libraries shared
+# (libmeshseq.so.0, libmeshseq_decoder.so.0) instead of static.
+option(BUILD_SHARED_LIBS "Build the libraries shared instead of static" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
+# meshseq/version.h, the one place the version is written (from project()).
+configure_file(include/meshseq/version.h.in ${CMAKE_BINARY_DIR}/include/meshseq/version.h @ONLY)
+# Installed programs and the Python module find the shared libraries in the
+# prefix's library folder, wherever the prefix is moved.
+if(BUILD_SHARED_LIBS AND NOT EMSCRIPTEN)
+  file(RELATIVE_PATH _lib_from_bin /${CMAKE_INSTALL_BINDIR} /${CMAKE_INSTALL_LIBDIR})
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/${_lib_from_bin}")
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -90,4 +102,10 @@ if(NOT MESHSEQ_DECODER_ONLY)
   if(MESHSEQ_FUZZ OR MESHSEQ_BUILD_TESTS)
     add_subdirectory(fuzz)
   endif()
+  # The Python module (python/), built into build/python/.
+  add_subdirectory(python)
 endif()
+# cmake --install: headers, libraries, CMake package, pkg-config files (and
+# the tool, the viewer and the Python module from their folders); the test
+# that builds examples/ against an installed prefix.
+include(cmake/install.cmake)

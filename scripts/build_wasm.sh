@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Builds the WASM decoder with Debian's emscripten (3.1.6) into web/dist/:
 #   web/dist/msq_wasm.js    the emscripten glue (ES module, web and worker)
-#   web/dist/msq_wasm.wasm  the decoder-only library + web/wasm/msq_wasm.cpp
+#   web/dist/msq_wasm.wasm  the decoder-only library, whose C API's decoding
+#                           functions (include/meshseq/meshseq_c.h) are exported
 # The library is compiled by CMake (MESHSEQ_DECODER_ONLY=ON, toolchain
-# web/wasm/toolchain.cmake) in build-wasm/ (or $MESHSEQ_WASM_BUILD_DIR); the
-# C API is compiled and linked here. Incremental: links only when an input
+# web/wasm/toolchain.cmake) in build-wasm/ (or $MESHSEQ_WASM_BUILD_DIR);
+# web/wasm/msq_wasm.cpp (the layout checks of what msq.js reads) is compiled
+# and linked here. Incremental: links only when an input
 # changed. The native build runs this script too when emcc is installed
 # (web/CMakeLists.txt). MESHSEQ_WASM_JOBS sets the parallel jobs (default 2).
 set -euo pipefail
@@ -25,14 +27,13 @@ cmake -S . -B "$build" -DCMAKE_TOOLCHAIN_FILE="$root/web/wasm/toolchain.cmake" \
   -DCMAKE_BUILD_TYPE=Release -DMESHSEQ_DECODER_ONLY=ON >/dev/null
 cmake --build "$build" --target meshseq_dec -j "$jobs" >/dev/null
 
-lib="$build/src/meshseq/libmeshseq_dec.a"
-exports=_malloc,_free,_msq_last_error,_msq_open,_msq_close,_msq_frame_count,_msq_vertex_count
-exports+=,_msq_face_count,_msq_frame_rate,_msq_start_time,_msq_gof_size,_msq_gof_count,_msq_levels
-exports+=,_msq_clusters,_msq_profile,_msq_compensation,_msq_bbox_diagonal,_msq_faces
-exports+=,_msq_decode_gof,_msq_gof_frames
+lib="$build/src/meshseq/libmeshseq_decoder.a"
+exports=_malloc,_free,_msq_last_error,_msq_status_name,_msq_version,_msq_decode_options_init
+exports+=,_msq_decoder_open,_msq_decoder_close,_msq_decoder_header,_msq_decoder_faces
+exports+=,_msq_decoder_decode_gof,_msq_decoder_read_frame
 
 mkdir -p "$out"
-inputs=("$lib" web/wasm/msq_wasm.cpp include/meshseq/meshseq.h scripts/build_wasm.sh)
+inputs=("$lib" web/wasm/msq_wasm.cpp include/meshseq/meshseq.h include/meshseq/meshseq_c.h scripts/build_wasm.sh)
 stale=0
 for f in "${inputs[@]}"; do
   [ "$out/msq_wasm.wasm" -nt "$f" ] || stale=1
@@ -42,7 +43,7 @@ if [ "$stale" = 1 ]; then
   # Same floating-point rules as the native build: IEEE float, no contraction.
   em++ -std=c++20 -O3 -DNDEBUG -ffp-contract=off -fno-fast-math \
     -Wall -Wextra -Wpedantic \
-    -Iinclude -Isrc -I"$build/fmt-include" -DFMT_HEADER_ONLY=1 \
+    -Iinclude -I"$build/include" \
     web/wasm/msq_wasm.cpp "$lib" -o "$out/msq_wasm.js" \
     -sMODULARIZE=1 -sEXPORT_ES6=1 -sEXPORT_NAME=createMsqWasm \
     -sENVIRONMENT=web,worker -sFILESYSTEM=0 \

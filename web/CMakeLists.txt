@@ -30,6 +30,28 @@ if(_wasm)
     VERBATIM)
 endif()
 
+# cmake --install: the viewer in share/meshseq/viewer, where the installed
+# `meshseq view` looks first (<prefix>/bin/../share/meshseq/viewer): the
+# page and its scripts, the three.js loader (three/) and its example page
+# (examples/), the WASM decoder (dist/, from scripts/build_wasm.sh), and the
+# part of three.js the viewer imports (from web/node_modules, npm ci). The
+# built parts are installed when they are there (else `meshseq view` says
+# what is missing); examples/test_install.sh checks that every import of the
+# installed scripts resolves inside the installed tree.
+set(MESHSEQ_VIEWER_DIR ${CMAKE_INSTALL_DATADIR}/meshseq/viewer)
+install(FILES index.html viewer.js msq.js metrics.js reference.js style.css DESTINATION ${MESHSEQ_VIEWER_DIR})
+install(FILES three/MSQLoader.js three/MSQPlayer.js three/MSQWorker.js three/README.md three/package.json
+        DESTINATION ${MESHSEQ_VIEWER_DIR}/three)
+install(FILES examples/index.html DESTINATION ${MESHSEQ_VIEWER_DIR}/examples)
+install(FILES dist/msq_wasm.js dist/msq_wasm.wasm DESTINATION ${MESHSEQ_VIEWER_DIR}/dist OPTIONAL)
+set(_three_files LICENSE package.json build/three.module.js build/three.core.js
+    examples/jsm/controls/OrbitControls.js examples/jsm/loaders/GLTFLoader.js
+    examples/jsm/utils/BufferGeometryUtils.js examples/jsm/utils/SkeletonUtils.js)
+foreach(f ${_three_files})
+  get_filename_component(_dir ${f} DIRECTORY)
+  install(FILES node_modules/three/${f} DESTINATION ${MESHSEQ_VIEWER_DIR}/node_modules/three/${_dir} OPTIONAL)
+endforeach()
+
 # Native decode throughput, measured as bench/node_decode.mjs measures WASM
 # (bench/run.sh compares them).
 if(MESHSEQ_BUILD_BENCH)

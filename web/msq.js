@@ -1,5 +1,6 @@
-// meshseq's decoder in JavaScript: the WASM build of the decoder-only library
-// (dist/msq_wasm.{js,wasm}, scripts/build_wasm.sh) behind a small API.
+// meshseq's decoder in JavaScript: the WASM build of the decoder-only library and
+// its C API (include/meshseq/meshseq_c.h; dist/msq_wasm.{js,wasm},
+// scripts/build_wasm.sh) behind a small API.
 //
 //   import { MsqFile } from './msq.js';
 //   const file = await MsqFile.open(arrayBuffer);         // header, faces, index
@@ -67,6 +68,22 @@ function cString(m, text) {
   return ptr;
 }
 
+// The decoder is the C API of include/meshseq/meshseq_c.h (msq_decoder_*).
+// Offsets of the structs it fills in the WASM heap, pinned by
+// web/wasm/msq_wasm.cpp's static_asserts.
+const OPTIONS_BYTES = 32;  // msq_decode_options
+const HEADER_BYTES = 64;   // msq_header
+const OUT_BYTES = 16;      // three 32-bit out-parameters
+const MSQ_PROFILE_PAPER = 1;
+
+// Limits of the browser decoder: WASM memory is at most 4 GB
+// (scripts/build_wasm.sh) and this build has no C++ exceptions, so an
+// allocation that fails cannot become an error message: the limits keep
+// what a hostile header can ask for well inside it (the native defaults
+// allow a 4 GB GOF). One thread: the WASM build has none.
+const MAX_VERTICES = 2 ** 24;
+const MAX_GOF_BYTES = 2 ** 30;
+
 export class MsqFile {
   // Opens a .msq held in an ArrayBuffer or a typed array (copied into the
   // WASM heap). Throws MsqError with the decoder's message for a damaged file.
@@ -81,34 +98,70 @@ export class MsqFile {
     this.m = m;
     this.name = name;
     this.byteLength = view.byteLength;
-    const ptr = m._malloc(Math.max(1, view.byteLength));
-    if (!ptr) throw new MsqError(`${name}: out of memory (${view.byteLength} bytes)`);
-    m.HEAPU8.set(view, ptr);
+    // The file's bytes (read by the decoder until close) and a scratch area
+    // for the structs and out-parameters of the C API.
+    this.bytes = m._malloc(Math.max(1, view.byteLength));
+    this.scratch = m._malloc(OPTIONS_BYTES + HEADER_BYTES + OUT_BYTES);
+    if (!this.bytes || !this.scratch) {
+      this.#free();
+      throw new MsqError(`${name}: out of memory (${view.byteLength} bytes)`);
+    }
+    m.HEAPU8.set(view, this.bytes);
+    const options = this.scratch;
+    m._msq_decode_options_init(options);
+    const u32 = m.HEAPU32;
+    u32[options >>> 2] = 1;  // threads
+    u32[(options + 4) >>> 2] = MAX_VERTICES;
+    u32[(options + 16) >>> 2] = MAX_GOF_BYTES;  // max_gof_bytes, a uint64_t: low word
+    u32[(options + 20) >>> 2] = 0;
+    u32[(options + 24) >>> 2] = 0;  // copy_input: the decoder reads this.bytes
     const namePtr = cString(m, name);
-    // msq_open owns ptr from here on, also when it fails.
-    this.handle = m._msq_open(ptr, view.byteLength, namePtr);
+    const status = m._msq_decoder_open(this.bytes, view.byteLength, options, namePtr, this.#out(0));
     m._free(namePtr);
-    if (!this.handle) throw new MsqError(m.UTF8ToString(m._msq_last_error()));
-    const h = this.handle;
-    const frames = m._msq_frame_count(h) >>> 0;
-    const vertices = m._msq_vertex_count(h) >>> 0;
-    const gofSize = m._msq_gof_size(h) >>> 0;
+    if (status !== 0) {
+      const message = this.#error();
+      this.#free();
+      throw new MsqError(message);
+    }
+    this.handle = m.HEAPU32[this.#out(0) >>> 2];
+    const header = this.scratch + OPTIONS_BYTES;
+    m._msq_decoder_header(this.handle, header);
+    const h = new DataView(m.HEAPU8.buffer, header, HEADER_BYTES);
+    const word = (offset) => h.getUint32(offset, true);
+    const frames = word(4);
+    const vertices = word(8);
     this.header = Object.freeze({
       bytes: view.byteLength,
       frames,
       vertices,
-      faces: m._msq_face_count(h) >>> 0,
-      frameRate: m._msq_frame_rate(h),
-      startTime: m._msq_start_time(h),
-      gofSize,
-      gofCount: m._msq_gof_count(h) >>> 0,
-      levels: m._msq_levels(h) >>> 0,
-      clusters: m._msq_clusters(h) >>> 0,
-      profile: m._msq_profile(h) === 1 ? 'paper' : 'default',
-      compensation: m._msq_compensation(h) === 1,
-      bboxDiagonal: m._msq_bbox_diagonal(h),
+      faces: word(12),
+      frameRate: h.getFloat64(40, true),
+      startTime: h.getFloat64(48, true),
+      gofSize: word(16),
+      gofCount: word(20),
+      levels: word(24),
+      clusters: word(28),
+      profile: word(32) === MSQ_PROFILE_PAPER ? 'paper' : 'default',
+      compensation: word(36) === 1,
+      bboxDiagonal: h.getFloat32(56, true),
       bpvf: (8 * view.byteLength) / (vertices * frames),
     });
+  }
+
+  // The address of out-parameter i (a 32-bit word).
+  #out(i) {
+    return this.scratch + OPTIONS_BYTES + HEADER_BYTES + 4 * i;
+  }
+
+  #error() {
+    return this.m.UTF8ToString(this.m._msq_last_error());
+  }
+
+  #free() {
+    if (this.handle) this.m._msq_decoder_close(this.handle);
+    if (this.bytes) this.m._free(this.bytes);
+    if (this.scratch) this.m._free(this.scratch);
+    this.handle = this.bytes = this.scratch = 0;
   }
 
   #check() {
@@ -118,8 +171,9 @@ export class MsqFile {
   // The triangles: 3 x faces vertex indices (a copy).
   faces() {
     this.#check();
-    const n = 3 * this.header.faces;
-    const ptr = this.m._msq_faces(this.handle) >>> 0;
+    if (this.m._msq_decoder_faces(this.handle, this.#out(0), this.#out(1)) !== 0) throw new MsqError(this.#error());
+    const ptr = this.m.HEAPU32[this.#out(0) >>> 2];
+    const n = 3 * this.m.HEAPU32[this.#out(1) >>> 2];
     if (n === 0 || ptr === 0) return new Uint32Array(0);
     return this.m.HEAPU32.slice(ptr >>> 2, (ptr >>> 2) + n);
   }
@@ -143,17 +197,20 @@ export class MsqFile {
     if (!Number.isInteger(g) || g < 0 || g >= this.header.gofCount) {
       throw new MsqError(`${this.name}: GOF ${g} of ${this.header.gofCount}`);
     }
-    const ptr = this.m._msq_decode_gof(this.handle, g) >>> 0;
-    if (!ptr) throw new MsqError(this.m.UTF8ToString(this.m._msq_last_error()));
-    const frames = this.m._msq_gof_frames(this.handle) >>> 0;
+    if (this.m._msq_decoder_decode_gof(this.handle, g, this.#out(0), this.#out(1), this.#out(2)) !== 0) {
+      throw new MsqError(this.#error());
+    }
+    const u32 = this.m.HEAPU32;
+    const ptr = u32[this.#out(0) >>> 2];
+    const first = u32[this.#out(1) >>> 2];
+    const frames = u32[this.#out(2) >>> 2];
     const n = frames * 3 * this.header.vertices;
     const positions = this.m.HEAPF32.slice(ptr >>> 2, (ptr >>> 2) + n);
-    return { g, first: this.gofRange(g).first, frames, positions };
+    return { g, first, frames, positions };
   }
 
   // Frees the WASM memory of this file.
   close() {
-    if (this.handle) this.m._msq_close(this.handle);
-    this.handle = 0;
+    this.#free();
   }
 }

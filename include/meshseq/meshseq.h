@@ -422,4 +422,77 @@ class Decoder final : public FrameSource {
   std::unique_ptr<Impl> impl_;
 };
 
+// ---------------------------------------------------------------------------
+// Reading and writing animations
+//
+// The formats `meshseq convert` reads, chosen from the path: .pc2 and .mdd
+// point caches (their faces from a separate OBJ), a folder of .obj files or
+// a printf pattern ("frames/f_%04d.obj"), a single .obj (one frame), .gltf
+// and .glb morph-target animations, and .msq (decoded). docs/FORMATS.md
+// describes each. Every reader treats its file as untrusted (counts checked
+// against the file size before anything is allocated); a failure is one
+// Status naming the file and the place (frame, line, byte offset).
+
+struct ReadOptions {
+  // An OBJ whose faces give a point cache its connectivity (the same vertex
+  // count). Ignored, with a note, for formats that carry their own faces.
+  std::string mesh_path;
+  // First frame number of a printf-pattern OBJ sequence; unset: 0 when that
+  // file exists, else 1.
+  std::optional<uint32_t> start_number;
+  // Receives notes that are not errors (polygons triangulated, mesh_path
+  // ignored); unset: they are printed on stderr as "meshseq: note: ...".
+  std::function<void(const std::string&)> note;
+};
+
+// Opens the animation at `path` to be read frame by frame (seekable formats
+// load only the frame asked for). Refuses an empty sequence and faces that
+// reference missing vertices; reading a frame that holds a NaN or an
+// infinite coordinate fails. connectivity() is nullptr for a point cache
+// opened without a mesh.
+StatusOr<std::unique_ptr<FrameSource>> open_sequence(const std::string& path, const ReadOptions& options = {});
+
+// A whole animation in memory.
+struct SequenceData {
+  SequenceInfo info;
+  std::vector<float> positions;              // info.frame_count x info.vertex_count x 3
+  std::optional<Connectivity> connectivity;  // none for a point cache read without a mesh
+};
+
+// Reads every frame of the animation at `path` into memory.
+StatusOr<SequenceData> read_sequence(const std::string& path, const ReadOptions& options = {});
+
+struct WriteOptions {
+  bool overwrite = false;     // replace an existing output (else InvalidArgument)
+  uint32_t start_number = 1;  // number of the first file of an OBJ sequence
+};
+
+// Creates the animation at `path` in any format above but .msq (which
+// encode_file() writes), to be written frame by frame: exactly
+// info.frame_count frames, then finish(). Nothing appears at `path` before
+// finish() succeeds; an existing output is refused here, before any frame,
+// unless options.overwrite. `connectivity` may be nullptr for point caches;
+// OBJ and glTF need it (its vertex_count must be info.vertex_count).
+StatusOr<std::unique_ptr<FrameSink>> create_sequence(const std::string& path, const SequenceInfo& info,
+                                                     const Connectivity* connectivity,
+                                                     const WriteOptions& options = {});
+
+// Writes a whole animation from memory: `positions` holds info.frame_count x
+// info.vertex_count x 3 floats.
+Status write_sequence(const std::string& path, const SequenceInfo& info, std::span<const float> positions,
+                      const Connectivity* connectivity, const WriteOptions& options = {});
+
+// ---------------------------------------------------------------------------
+// Error metrics
+
+// The error of `test` against `reference` (ReconstructionError says what
+// each metric is), reading both frame by frame: memory does not grow with
+// the sequence. InvalidArgument when their frame or vertex counts differ.
+StatusOr<ReconstructionError> compare(FrameSource& reference, FrameSource& test);
+
+// The same from memory: `reference` and `test` each hold info.frame_count x
+// info.vertex_count x 3 floats (InvalidArgument otherwise).
+StatusOr<ReconstructionError> compare(const SequenceInfo& info, std::span<const float> reference,
+                                      std::span<const float> test);
+
 }  // namespace meshseq
