@@ -30,8 +30,8 @@
 #include <optional>
 #include <vector>
 
-#include "meshseq/codec/enc_rd_model.h"
 #include "meshseq/codec/gof_coder.h"
+#include "meshseq/codec/rate/rd_model.h"
 
 namespace meshseq::codec {
 
@@ -86,6 +86,12 @@ Allocation allocate_for_lambda(const AllocationProblem& p, double lambda);
 // (docs/DECISIONS.md).
 inline constexpr double kWeightExponent = 0.35;
 Allocation allocate_weighted(const AllocationProblem& p, double lambda);
+
+// What the allocation modelled for each subband of GOF g (the report of
+// `meshseq info` and the 'M' chunk): `problem` the one `a` was allocated on
+// (its rate corrections included), `steps` as coded.
+std::vector<SubbandReport> subband_reports(uint32_t g, const AllocationProblem& problem, const GofSteps& steps,
+                                           const Allocation& a);
 
 // Solving for a target (eq. 9): any function giving the allocation at a
 // multiplier, searched in log2 lambda from a hint.
