@@ -12,6 +12,7 @@ add_library(meshseq_fuzz_targets STATIC
   connectivity_target.cpp
   readers_target.cpp
   roundtrip_target.cpp
+  c_api_target.cpp
 )
 target_include_directories(meshseq_fuzz_targets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshseq_fuzz_targets PUBLIC meshseq_lib)
@@ -30,7 +31,7 @@ if(MESHSEQ_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "MESHSEQ_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  foreach(target msq_decoder entropy connectivity pc2_reader mdd_reader obj_reader gltf_reader roundtrip)
+  foreach(target msq_decoder entropy connectivity pc2_reader mdd_reader obj_reader gltf_reader roundtrip c_api)
     add_executable(fuzz_${target} libfuzzer_main.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE MESHSEQ_FUZZ_ENTRY=meshseq::fuzz::${target})
     target_link_libraries(fuzz_${target} PRIVATE meshseq_fuzz_targets)

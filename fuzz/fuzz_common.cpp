@@ -42,7 +42,7 @@ std::span<const Target> all_targets() {
   static constexpr Target kTargets[] = {
       {"msq_decoder", &msq_decoder}, {"entropy", &entropy},       {"connectivity", &connectivity},
       {"pc2_reader", &pc2_reader},   {"mdd_reader", &mdd_reader}, {"obj_reader", &obj_reader},
-      {"gltf_reader", &gltf_reader}, {"roundtrip", &roundtrip},
+      {"gltf_reader", &gltf_reader}, {"roundtrip", &roundtrip},   {"c_api", &c_api},
   };
   return kTargets;
 }

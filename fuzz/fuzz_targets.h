@@ -30,6 +30,9 @@ int pc2_reader(const uint8_t* data, size_t size);
 int mdd_reader(const uint8_t* data, size_t size);
 int obj_reader(const uint8_t* data, size_t size);
 int gltf_reader(const uint8_t* data, size_t size);  // .glb when the bytes start with "glTF"
+// The C API's decoder (meshseq_c.h) against the C++ Decoder: the same
+// outcome, message, header, faces and bits (corpus: msq_decoder's).
+int c_api(const uint8_t* data, size_t size);
 // A small sequence and encoder options from the input -> encode -> decode:
 // decoding must succeed, equal the encoder's reconstruction bit for bit, and
 // stay within the error bound of the steps stored in the file.

@@ -7,6 +7,9 @@
 # (optional: the benchmark says so when they are not).
 # Fuzzing and the sanitizer suite (scripts/fuzz.sh, docs/ROBUSTNESS.md): clang
 # and its runtime libraries (libFuzzer, ASan, UBSan).
+# Python module (python/) and its tests: python3-dev, pybind11 (python3-pybind11
+# brings pybind11-dev), numpy, pytest. The examples' pkg-config build needs
+# pkg-config (above).
 # Web viewer: emscripten (the WASM decoder; Debian's 3.1.6, uses the
 # machine's Node.js), chromium (the browser test); then `npm ci` in web/
 # (three.js, playwright-core, pinned by web/package-lock.json) when npm is
@@ -31,6 +34,7 @@ packages=(
   libdraco-dev draco
   xz-utils zstd gnuplot-nox time
   libeigen3-dev python3
+  python3-dev python3-pybind11 pybind11-dev python3-numpy python3-pytest
   emscripten chromium
   clang libclang-rt-dev
 )

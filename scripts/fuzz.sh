@@ -41,7 +41,7 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
-all=(msq_decoder entropy connectivity pc2_reader mdd_reader obj_reader gltf_reader roundtrip)
+all=(msq_decoder entropy connectivity pc2_reader mdd_reader obj_reader gltf_reader roundtrip c_api)
 [ ${#targets[@]} -gt 0 ] || targets=("${all[@]}")
 [ -n "$seconds" ] || { [ $smoke = 1 ] && seconds=5 || seconds=600; }
 
