@@ -69,11 +69,15 @@ step "the same programs with pkg-config"
 command -v pkg-config >/dev/null || fail "pkg-config not found (apt-get install pkg-config)"
 export PKG_CONFIG_PATH="$prefix/$libdir/pkgconfig"
 mkdir -p "$work/pkgconfig"
+# A prefix off the loader's path: shared libraries are found through an rpath.
+rpath=-Wl,-rpath,$(pkg-config --variable=libdir meshseq)
 # shellcheck disable=SC2046  # pkg-config's output is a list of flags
 {
-  c++ -std=c++20 -O2 "$src/roundtrip.cpp" -o "$work/pkgconfig/roundtrip" $(pkg-config --cflags --libs meshseq)
-  cc -std=c99 -O2 "$src/roundtrip_c.c" -o "$work/pkgconfig/roundtrip_c" $(pkg-config --cflags --libs meshseq)
-  cc -std=c99 -O2 "$src/decode_only.c" -o "$work/pkgconfig/decode_only" $(pkg-config --cflags --libs meshseq-decoder)
+  c++ -std=c++20 -O2 "$src/roundtrip.cpp" -o "$work/pkgconfig/roundtrip" $(pkg-config --cflags --libs meshseq) "$rpath"
+  cc -std=c99 -O2 "$src/roundtrip_c.c" -o "$work/pkgconfig/roundtrip_c" $(pkg-config --cflags --libs meshseq) -lm \
+    "$rpath"
+  cc -std=c99 -O2 "$src/decode_only.c" -o "$work/pkgconfig/decode_only" $(pkg-config --cflags --libs meshseq-decoder) \
+    "$rpath"
 } || fail "build with pkg-config"
 run_programs "$work/pkgconfig"
 # The prefix moves: the .pc files find it from where they are.

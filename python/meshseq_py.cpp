@@ -180,11 +180,19 @@ void take_bytes(const py::object& data, InputBytes* in) {
     raise_invalid("data must be bytes or a buffer (bytearray, memoryview, uint8 array), not " +
                   py::str(py::type::of(data).attr("__name__")).cast<std::string>());
   }
-  py::buffer_info b = py::reinterpret_borrow<py::buffer>(data).request();
-  if (b.ndim > 1 && !(b.strides.back() == b.itemsize)) raise_invalid("data must be a contiguous buffer");
-  const size_t n = static_cast<size_t>(b.size * b.itemsize);
-  const auto* p = static_cast<const uint8_t*>(b.ptr);
-  in->copy.assign(p, p + n);
+  Py_buffer view;
+  if (PyObject_GetBuffer(data.ptr(), &view, PyBUF_SIMPLE) != 0) {  // contiguous bytes, or an error
+    PyErr_Clear();
+    raise_invalid("data must be a contiguous buffer");
+  }
+  try {
+    const auto* p = static_cast<const uint8_t*>(view.buf);
+    in->copy.assign(p, p + view.len);
+  } catch (...) {
+    PyBuffer_Release(&view);
+    throw;
+  }
+  PyBuffer_Release(&view);
   in->bytes = in->copy;
 }
 
@@ -263,10 +271,19 @@ class PyDecoder {
     return out;
   }
 
-  // Every frame, GOF after GOF, into one array.
+  // Every frame, GOF after GOF, into one array (numpy's memory is committed
+  // as it is written: a header that announces more than the file holds fails
+  // at its first bad GOF, not here).
   py::array_t<float> all_frames() {
     const Header& h = decoder_->header();
-    py::array_t<float> out({py::ssize_t{h.frame_count}, py::ssize_t{h.vertex_count}, py::ssize_t{3}});
+    py::array_t<float> out;
+    try {
+      out = py::array_t<float>({py::ssize_t{h.frame_count}, py::ssize_t{h.vertex_count}, py::ssize_t{3}});
+    } catch (py::error_already_set& e) {
+      if (!e.matches(PyExc_MemoryError)) throw;
+      raise(Status(StatusCode::kOutOfMemory, "out of memory for " + std::to_string(h.frame_count) + " frames x " +
+                                                 std::to_string(h.vertex_count) + " vertices"));
+    }
     float* dst = out.mutable_data();
     const size_t total = static_cast<size_t>(out.size());
     py::gil_scoped_release unlocked;

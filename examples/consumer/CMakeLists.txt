@@ -17,7 +17,7 @@ add_executable(roundtrip roundtrip.cpp)
 target_link_libraries(roundtrip PRIVATE meshseq::meshseq)
 # The C API, from C: encode, decode, damaged input.
 add_executable(roundtrip_c roundtrip_c.c)
-target_link_libraries(roundtrip_c PRIVATE meshseq::meshseq)
+target_link_libraries(roundtrip_c PRIVATE meshseq::meshseq m)  # m: its own sinf, cosf
 # A decoder alone, linked to the decoder-only library.
 add_executable(decode_only decode_only.c)
 target_link_libraries(decode_only PRIVATE meshseq::decoder)

@@ -133,8 +133,8 @@ typedef struct msq_encode_result {
 
 /* Encodes info->frame_count frames of info->vertex_count vertices.
  *   positions  caller-owned, frame_count x vertex_count x 3 finite floats
- *   faces      caller-owned, face_count x 3 indices < vertex_count; NULL
- *              when face_count is 0 (a point cloud: no face is coded)
+ *   faces      caller-owned, face_count x 3 indices < vertex_count (checked);
+ *              NULL when face_count is 0 (a point cloud: no face is coded)
  *   options    caller-owned; NULL: the defaults of msq_encode_options_init
  *   out_data   receives the .msq bytes, library-owned: free with msq_free()
  *   out_size   receives their count

@@ -81,6 +81,15 @@ def test_any_buffer_decodes_and_is_copied(grid, buffer):
     assert np.array_equal(dec.frames(), expected)
 
 
+def test_strided_buffers_are_refused(grid):
+    positions, faces = grid
+    data = np.frombuffer(meshseq.encode(positions, faces) * 2, np.uint8)
+    with pytest.raises(meshseq.Error, match="contiguous buffer"):
+        meshseq.Decoder(data[::2])
+    with pytest.raises(meshseq.Error, match="contiguous buffer"):
+        meshseq.decode(memoryview(data)[::2])
+
+
 def test_options_reach_the_file(grid):
     positions, faces = grid
     paper = meshseq.Decoder(meshseq.encode(positions, faces, profile="paper", gof=16, clusters=2)).header

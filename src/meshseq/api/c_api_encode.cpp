@@ -105,9 +105,15 @@ msq_status msq_encode(const msq_sequence_info* info, const float* positions, con
                               " vertices do not fit in memory");
     }
     // The library's own triangle type (a copy: a face list is small next to
-    // the frames).
+    // the frames), each index checked.
     std::vector<meshseq::Triangle> triangles(face_count);
     if (face_count != 0) std::memcpy(triangles.data(), faces, triangles.size() * sizeof(meshseq::Triangle));
+    for (size_t i = 0; i < 3 * size_t{face_count}; ++i) {
+      if (faces[i] >= si.vertex_count) {
+        return invalid(kFn, "face " + std::to_string(i / 3) + " references vertex " + std::to_string(faces[i]) +
+                                " but there are " + std::to_string(si.vertex_count) + " vertices");
+      }
+    }
 
     std::vector<uint8_t> bytes;
     auto encoded = meshseq::encode(si, std::span<const float>(positions, floats), triangles, o, &bytes);

@@ -223,8 +223,8 @@ TEST(CApi, NullPointersAndWrongSizes) {
   EXPECT_FAILS(msq_encode(&info, p, e.faces.data(), nf, &o, &data, nullptr, nullptr), MSQ_INVALID_ARGUMENT, "out_size");
   std::vector<uint32_t> bad_faces = e.faces;
   bad_faces[4] = info.vertex_count;
-  EXPECT_EQ(msq_encode(&info, p, bad_faces.data(), nf, &o, &data, &size, nullptr), MSQ_CORRUPT);
-  EXPECT_NE(std::string(msq_last_error()).find("vertex"), std::string::npos) << msq_last_error();
+  EXPECT_FAILS(msq_encode(&info, p, bad_faces.data(), nf, &o, &data, &size, nullptr), MSQ_INVALID_ARGUMENT,
+               "msq_encode: face 1 references vertex 48 but there are 48 vertices");
   msq_sequence_info empty = info;
   empty.frame_count = 0;
   EXPECT_FAILS(msq_encode(&empty, p, e.faces.data(), nf, &o, &data, &size, nullptr), MSQ_INVALID_ARGUMENT,
