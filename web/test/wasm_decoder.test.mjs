@@ -1,6 +1,7 @@
 // The WASM decoder (web/msq.js over web/dist) against the native one: every
 // position bit for bit, on the generated sample and on chicken (both profiles); the header;
-// damaged files; and the JavaScript KG error against `meshseq eval`.
+// damaged files (also swept through the C API under msq.js); and the JavaScript KG error
+// against `meshseq eval`.
 // Files come from prepare.sh in $MESHSEQ_WEB_TEST_DIR (ctest fixture web_data).
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
@@ -137,6 +138,57 @@ test('damaged files are refused with a message, never a crash', async (t) => {
     file.close();
   }
   assert.throws(() => file.decodeGof(0), /closed/);
+});
+
+// The C API under msq.js (meshseq_c.h's msq_decoder_*): a sweep of cuts and
+// flipped bytes, each an MsqError naming the file (never a WASM trap), and
+// the module still decodes the good file bit for bit afterwards, its heap no
+// larger than a few files' worth (failed opens free what they took).
+test('the C API under msq.js: every damage an MsqError, the module intact', async (t) => {
+  if (!need(t, 'sample.msq', 'run web/test/prepare.sh')) return;
+  const good = new Uint8Array(arrayBuffer(path.join(dir, 'sample.msq')));
+  const reference = await MsqFile.open(good, { name: 'good.msq' });
+  const expected = decodeAll(reference);
+  reference.close();
+  const heapBefore = reference.m.HEAPU8.length;
+  let refused = 0, decodedGofs = 0, failedGofs = 0;
+  const step = Math.max(1, Math.floor(good.length / 200));
+  for (let i = 0; i < good.length; i += step) {
+    for (const bytes of [good.slice(0, i), (() => { const b = good.slice(); b[i] ^= 0xA5; return b; })()]) {
+      let file;
+      try {
+        file = await MsqFile.open(bytes, { name: 'bad.msq' });
+      } catch (err) {
+        assert.ok(err instanceof MsqError, `at ${i}: ${err}`);
+        assert.match(err.message, /^bad\.msq: /);
+        ++refused;
+        continue;
+      }
+      try {
+        for (let g = 0; g < file.header.gofCount; ++g) {
+          try {
+            const { positions } = file.decodeGof(g);
+            assert.ok(positions.every(Number.isFinite), `at ${i}: GOF ${g} holds a coordinate that is not finite`);
+            ++decodedGofs;
+          } catch (err) {
+            assert.ok(err instanceof MsqError, `at ${i}, GOF ${g}: ${err}`);
+            assert.match(err.message, /^bad\.msq: /);
+            ++failedGofs;
+          }
+        }
+      } finally {
+        file.close();
+      }
+    }
+  }
+  assert.ok(refused > 100 && failedGofs > 0, `refused ${refused}, GOFs failed ${failedGofs}, decoded ${decodedGofs}`);
+  const again = await MsqFile.open(good, { name: 'good.msq' });
+  try {
+    assertSameBits(decodeAll(again), expected, again.header.vertices, 'after the damaged files');
+  } finally {
+    again.close();
+  }
+  assert.ok(again.m.HEAPU8.length <= Math.max(heapBefore, 64 << 20), `WASM heap grew to ${again.m.HEAPU8.length} bytes`);
 });
 
 test('chicken: the KG error computed in JavaScript equals meshseq eval', async (t) => {

@@ -46,6 +46,17 @@ msq_status set_error(msq_status code, const std::string& message) noexcept {
   return code;
 }
 
+msq_status set_error(msq_status code, const char* function, const char* what) noexcept {
+  try {
+    t_last_error = function;
+    t_last_error += ": ";
+    t_last_error += what;
+  } catch (...) {
+    t_last_error.clear();
+  }
+  return code;
+}
+
 msq_status report(const Status& status) noexcept {
   if (status.ok()) return ok();
   return set_error(static_cast<msq_status>(status.code()), status.message());

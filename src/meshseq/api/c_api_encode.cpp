@@ -119,7 +119,7 @@ msq_status msq_encode(const msq_sequence_info* info, const float* positions, con
     auto encoded = meshseq::encode(si, std::span<const float>(positions, floats), triangles, o, &bytes);
     if (!encoded.ok()) return meshseq::c_api::report(encoded.status());
     auto* data = static_cast<uint8_t*>(std::malloc(bytes.empty() ? 1 : bytes.size()));
-    if (data == nullptr) return meshseq::c_api::set_error(MSQ_OUT_OF_MEMORY, std::string(kFn) + ": out of memory");
+    if (data == nullptr) return meshseq::c_api::set_error(MSQ_OUT_OF_MEMORY, kFn, "out of memory");
     std::memcpy(data, bytes.data(), bytes.size());
     *out_data = data;
     *out_size = bytes.size();
