@@ -51,9 +51,9 @@ typedef enum msq_status {
   MSQ_INTERNAL = 8          /* a bug in meshseq */
 } msq_status;
 
-/* "ok", "invalid argument", "i/o error", "corrupt", ... (static storage;
- * "unknown" for a value that is not an msq_status). */
-const char* msq_status_name(msq_status status);
+/* "ok", "invalid argument", "i/o error", "corrupt", ... for an msq_status
+ * value (static storage; "unknown" for any other int). */
+const char* msq_status_name(int status);
 
 /* The message of this thread's last call that returned an msq_status: ""
  * after MSQ_OK, else one line. Library-owned, valid until this thread's next
@@ -83,9 +83,11 @@ typedef enum msq_rate_plan {
 } msq_rate_plan;
 
 /* The options of `meshseq encode`. Fill with msq_encode_options_init() (the
- * tool's defaults), then change what you need. */
+ * tool's defaults), then change what you need. The enumerations are held
+ * as int32_t so that any value a caller stores is refused cleanly
+ * (MSQ_INVALID_ARGUMENT). */
 typedef struct msq_encode_options {
-  msq_profile profile;
+  int32_t profile; /* an msq_profile */
   /* Rate control: target_bpvf > 0 is a rate in bits per vertex per frame
    * (every byte of the file counted), target_kg > 0 a KG error in percent
    * (not both); with both 0, every subband gets one quantizer step, the first
@@ -93,11 +95,11 @@ typedef struct msq_encode_options {
   double target_bpvf; /* (0, 1000), 0: none */
   double target_kg;   /* (0, 100), 0: none */
   double quality;     /* (-30, 40), default 10 */
-  msq_rate_plan rate_plan;
-  uint32_t gof;      /* frames per GOF, a multiple of 2^levels; 0: one GOF (default 32) */
-  uint32_t levels;   /* temporal lifting levels, 0..10 (default 4) */
-  uint32_t clusters; /* displacement clusters per frame, 1..64; 0: the profile's default */
-  int compensation;  /* nonzero: geometry compensation (default 1) */
+  int32_t rate_plan;  /* an msq_rate_plan */
+  uint32_t gof;       /* frames per GOF, a multiple of 2^levels; 0: one GOF (default 32) */
+  uint32_t levels;    /* temporal lifting levels, 0..10 (default 4) */
+  uint32_t clusters;  /* displacement clusters per frame, 1..64; 0: the profile's default */
+  int compensation;   /* nonzero: geometry compensation (default 1) */
   /* Nonzero: send the permutation that restores the input vertex order
    * (default 1); else the decoded vertices come in the coder's order. */
   int keep_vertex_order;

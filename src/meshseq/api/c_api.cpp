@@ -70,7 +70,7 @@ using meshseq::c_api::ok;
 
 extern "C" {
 
-const char* msq_status_name(msq_status status) {
+const char* msq_status_name(int status) {
   if (status < MSQ_OK || status > MSQ_INTERNAL) return "unknown";
   return meshseq::status_code_name(static_cast<meshseq::StatusCode>(status));
 }

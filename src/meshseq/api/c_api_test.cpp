@@ -283,8 +283,8 @@ TEST(CApi, InvalidOptions) {
                  MSQ_INVALID_ARGUMENT, text);
     EXPECT_EQ(data, nullptr);
   };
-  try_options([](msq_encode_options& o) { o.profile = static_cast<msq_profile>(7); }, "profile 7");
-  try_options([](msq_encode_options& o) { o.rate_plan = static_cast<msq_rate_plan>(-1); }, "rate_plan -1");
+  try_options([](msq_encode_options& o) { o.profile = 7; }, "profile 7");
+  try_options([](msq_encode_options& o) { o.rate_plan = -1; }, "rate_plan -1");
   try_options(
       [](msq_encode_options& o) {
         o.target_bpvf = 4;
@@ -377,7 +377,8 @@ TEST(CApi, LimitsAndMessages) {
 
   EXPECT_STREQ(msq_status_name(MSQ_OK), "ok");
   EXPECT_STREQ(msq_status_name(MSQ_CORRUPT), "corrupt");
-  EXPECT_STREQ(msq_status_name(static_cast<msq_status>(42)), "unknown");
+  EXPECT_STREQ(msq_status_name(42), "unknown");
+  EXPECT_STREQ(msq_status_name(-1), "unknown");
   EXPECT_STREQ(msq_version(), MESHSEQ_VERSION_STRING);
 }
 
