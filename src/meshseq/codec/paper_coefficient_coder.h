@@ -10,11 +10,8 @@
 // half), followed by the bits below that, sent raw in one step; the last
 // token escapes to an adaptive Exp-Golomb code (entropy::UIntModel, one per
 // axis). HF: 16 tokens, D = 3 (0..7 direct, escape from 96); LF: 32 tokens,
-// D = 1 (0, 1 direct, escape from 49152). The format was a binary
-// zero / sign / Exp-Golomb chain before version 2 (2026-12-18), with the same
-// neighbours in its contexts but coarser buckets (7 HF, 5 LF); the tokens
-// decode samba's paper file about a fifth faster (docs/DECISIONS.md "Decoder
-// speed").
+// D = 1 (0, 1 direct, escape from 49152). Tokens rather than binary
+// decisions: docs/DECISIONS.md, "Decoder speed".
 //
 // The contexts, per axis (x, y, z are separate subbands):
 //
@@ -40,6 +37,7 @@
 
 #include "meshseq/codec/gof_layout.h"
 #include "meshseq/codec/quantization.h"
+#include "meshseq/codec/stream_fault.h"
 #include "meshseq/entropy/range_coder.h"
 
 namespace meshseq::codec {
@@ -56,5 +54,12 @@ std::vector<uint8_t> encode_lf_frames(std::span<const int32_t> q, size_t stride,
                                       std::span<const uint32_t> order);
 bool decode_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
                       std::span<const uint32_t> lf_frames, std::span<const uint32_t> order);
+
+// Why and where decode_hf_level() / decode_lf_frames() failed on `bytes`
+// (they decode them again into `q`).
+StreamFault diagnose_hf_level(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
+                              const std::vector<HfFrame>& frames, std::span<const uint32_t> order);
+StreamFault diagnose_lf_frames(std::span<const uint8_t> bytes, std::span<int32_t> q, size_t stride,
+                               std::span<const uint32_t> lf_frames, std::span<const uint32_t> order);
 
 }  // namespace meshseq::codec
