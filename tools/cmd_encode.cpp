@@ -88,9 +88,19 @@ void add_encode(CLI::App& app, Action& action) {
   cmd->add_option("--quality", a->options.quality,
                   "Uniform quantizer step = bounding-box diagonal x 2^-Q for every subband")
       ->capture_default_str();
-  cmd->add_option("--gof", a->options.gof, "Frames per GOF, a multiple of 2^levels; 0 = the whole sequence")
+  const std::map<std::string, TemporalTransform> transforms{{"klt", TemporalTransform::kKlt},
+                                                            {"lifting", TemporalTransform::kLifting}};
+  cmd->add_option("--transform", a->options.transform,
+                  "Temporal transform: klt (a trajectory KLT per window, the default profile's default) or "
+                  "lifting (the paper's (2,0) lifting over GOFs; --profile paper's only one)")
+      ->transform(CLI::CheckedTransformer(transforms, CLI::ignore_case));
+  cmd->add_option("--window", a->options.window,
+                  "KLT: frames per window (1..256); 0 = windows of nearly equal length, at most 256 frames")
       ->capture_default_str();
-  cmd->add_option("--levels", a->options.levels, "Temporal lifting levels")->capture_default_str();
+  cmd->add_option("--gof", a->options.gof,
+                  "Lifting: frames per GOF, a multiple of 2^levels; 0 = the whole sequence")
+      ->capture_default_str();
+  cmd->add_option("--levels", a->options.levels, "Lifting: temporal lifting levels")->capture_default_str();
   cmd->add_option("--clusters", a->options.clusters,
                   "Displacement clusters per frame (1..64; default 4 with --profile paper, else 1)");
   cmd->add_flag("--no-compensation", a->no_compensation,

@@ -188,6 +188,16 @@ enum class Profile : uint8_t {
   kPaper = 1,
 };
 
+// The temporal transform of the default profile.
+enum class TemporalTransform : uint8_t {
+  // The scan-based (2,0) lifting over GOFs (the paper's; format version 2).
+  kLifting = 0,
+  // A trajectory KLT per window of frames: principal components of the
+  // vertices' trajectories, the basis sent with the window (format version
+  // 3). Far fewer bits on animations; the default of Profile::kDefault.
+  kKlt = 1,
+};
+
 // How a rate (target_bpvf) or error (target_kg) target is spread over the
 // groups of frames (GOFs).
 enum class RatePlan : uint8_t {
@@ -212,6 +222,14 @@ struct EncodeOptions {
   // (the encoder holds a GOF in memory, so memory grows with it).
   uint32_t gof = 32;
   uint32_t levels = 4;  // temporal lifting levels, 0..10
+  // Unset: kKlt for Profile::kDefault, kLifting for Profile::kPaper (which
+  // has only the lifting). With kKlt, gof, levels, clusters and compensation
+  // do not apply.
+  std::optional<TemporalTransform> transform;
+  // kKlt: frames per window, 1..256; 0: the sequence in windows of nearly
+  // equal length, at most 256 frames each (the encoder holds a window in
+  // memory).
+  uint32_t window = 0;
   // Displacement clusters per frame, 1..64; unset: 4 for Profile::kPaper, 1
   // otherwise.
   std::optional<uint32_t> clusters;
@@ -243,7 +261,8 @@ struct Header {
   double frame_rate = 0.0;
   double start_time = 0.0;
   Profile profile = Profile::kDefault;
-  uint32_t gof_size = 0;  // frames per GOF; the last GOF may be shorter
+  TemporalTransform transform = TemporalTransform::kLifting;
+  uint32_t gof_size = 0;  // frames per GOF (or KLT window); the last may be shorter
   uint32_t gof_count = 0;
   uint32_t levels = 0;
   uint32_t clusters = 0;
@@ -260,8 +279,10 @@ struct PartBits {
   uint64_t lf = 0;            // the low-frequency subband
   std::vector<uint64_t> hf;   // each high-frequency level, the finest (1) first
   uint64_t model = 0;         // the optional model chunk (keep_model), framing included
+  uint64_t basis = 0;         // trajectory KLT: the basis vectors
+  uint64_t coefficients = 0;  // trajectory KLT: the coefficient fields
   uint64_t total() const {
-    uint64_t t = header + connectivity + permutation + compensation + lf + model;
+    uint64_t t = header + connectivity + permutation + compensation + lf + model + basis + coefficients;
     for (uint64_t b : hf) t += b;
     return t;
   }
@@ -284,6 +305,10 @@ struct GofReport {
   uint64_t compensation_bytes = 0;  // cluster labels and displacement vectors
   uint64_t lf_bytes = 0;
   std::vector<uint64_t> hf_bytes;  // per level, the finest first
+  // A window of the trajectory KLT: its components, basis and coefficient
+  // streams (steps.lf holds the coefficients' step).
+  uint32_t components = 0;
+  uint64_t basis_bytes = 0, coefficient_bytes = 0;
 };
 
 // What the bit allocation modelled for one subband of one GOF.

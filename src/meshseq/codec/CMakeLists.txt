@@ -9,6 +9,8 @@ target_sources(meshseq_dec PRIVATE
   format/container.cpp
   format/gof_chunk.cpp
   format/model_chunk.cpp
+  format/window_chunk.cpp
+  trajectory_klt.cpp
   quantization.cpp
   gof_coder.cpp
   reconstruction.cpp
@@ -19,7 +21,7 @@ target_sources(meshseq_dec PRIVATE
 if(NOT MESHSEQ_DECODER_ONLY)
   target_sources(meshseq_lib PRIVATE
     compensation_encoder.cpp spatial_quantizer.cpp rate/rd_model.cpp rate/allocation.cpp rate/rate_controller.cpp gof_encoder.cpp encoder_input.cpp
-    encoder.cpp)
+    klt_encoder.cpp encoder.cpp)
 endif()
 meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rate/rd_model_test.cpp rate/rate_control_test.cpp
   codec_real_data_test.cpp robustness_test.cpp spatial_coder_test.cpp model_report_test.cpp LIBS meshseq_lib)

@@ -4,6 +4,7 @@
 
 #include "meshseq/codec/format/model_chunk.h"
 #include "meshseq/codec/quantization.h"
+#include "meshseq/codec/trajectory_klt.h"
 #include "meshseq/connectivity/connectivity_coder.h"
 #include "meshseq/core/file.h"
 
@@ -43,7 +44,8 @@ StatusOr<std::unique_ptr<Decoder::Impl>> Decoder::Impl::open_unguarded(std::uniq
                    d->connectivity_.triangles.size(), header.face_count);
   }
   MESHSEQ_ASSIGN_OR_RETURN(d->file_.tail, read_tail(src, head));
-  d->public_header_ = public_header(header, head.version);
+  d->public_header_ = public_header(header);
+  d->public_header_.format_version = head.version;
   d->info_.frame_count = header.frame_count;
   d->info_.vertex_count = header.vertex_count;
   d->info_.frame_rate = header.frame_rate;
@@ -124,6 +126,16 @@ Status Decoder::Impl::prepare(uint32_t g) {
 StatusOr<std::span<const float>> Decoder::Impl::decode_gof_unguarded(uint32_t g) {
   if (g >= gof_count()) return InvalidArgument("{}: GOF {} of {}", source_->name(), g, gof_count());
   const size_t stride = file_.stride();
+  if (file_.header.transform == Transform::kKlt) {
+    if (current_ != int64_t{g}) {
+      current_ = -1;
+      MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, file_.read_gof_chunk(g));
+      MESHSEQ_RETURN_IF_ERROR(
+          decode_window(bytes, file_.header, g, file_.graph, limits_.threads, file_.gof_context(g), frames_));
+      current_ = g;
+    }
+    return std::span<const float>(frames_).first(size_t{file_.header.gof_frames(g)} * stride);
+  }
   const GofLayout layout = gof_layout_for(file_.header, g);
   if (current_ != int64_t{g}) {
     current_ = -1;
@@ -181,6 +193,14 @@ StatusOr<BitReport> Decoder::Impl::report_unguarded() const {
   bits.hf.assign(file_.header.levels, 0);
   for (uint32_t g = 0; g < gof_count(); ++g) {
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, file_.read_gof_chunk(g));
+    if (file_.header.transform == Transform::kKlt) {
+      auto w = window_framing(bytes, file_.header, g);
+      if (!w.ok()) return std::move(w).take_status().context(file_.gof_context(g));
+      r.gofs.push_back(window_report(*w, bytes.size() + kChunkOverhead));
+      bits.basis += 8 * r.gofs.back().basis_bytes;
+      bits.coefficients += 8 * r.gofs.back().coefficient_bytes;
+      continue;
+    }
     auto p = decode_gof_payload(bytes, file_.header, g, {}, file_.graph, {}, DecodeDepth::kFraming);
     if (!p.ok()) return std::move(p).take_status().context(fmt::format("{}: GOF {}", source_->name(), g));
     GofReport gof;

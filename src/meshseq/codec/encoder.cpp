@@ -7,6 +7,7 @@
 #include "meshseq/codec/encoder_input.h"
 #include "meshseq/codec/format/model_chunk.h"
 #include "meshseq/codec/gof_encoder.h"
+#include "meshseq/codec/klt_encoder.h"
 #include "meshseq/codec/rate/rate_controller.h"
 #include "meshseq/core/file.h"
 #include "meshseq/metrics/metrics.h"
@@ -26,8 +27,35 @@ class MemorySink final : public ByteSink {
   std::vector<uint8_t>* bytes_;
 };
 
+TemporalTransform transform_of(const EncodeOptions& o) {
+  return o.transform.value_or(o.profile == Profile::kPaper ? TemporalTransform::kLifting : TemporalTransform::kKlt);
+}
+
+// Frames per window: the sequence in windows of nearly equal length, at most
+// kMaxWindow frames (the longest window won on every sequence measured:
+// docs/DECISIONS.md), or as asked.
+uint32_t window_frames(uint32_t frames, uint32_t asked) {
+  if (asked != 0) return std::min(asked, frames);
+  const uint32_t windows = (frames + kMaxWindow - 1) / kMaxWindow;
+  return (frames + windows - 1) / windows;
+}
+
 FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) {
   FileHeader h;
+  if (transform_of(options) == TemporalTransform::kKlt) {
+    h.frame_count = info.frame_count;
+    h.vertex_count = info.vertex_count;
+    h.frame_rate = info.frame_rate;
+    h.start_time = info.start_time;
+    h.gof_size = window_frames(info.frame_count, options.window);
+    h.levels = 0;
+    h.clusters = 1;
+    h.profile = Profile::kDefault;
+    h.compensation = false;
+    h.cubic = false;
+    h.transform = Transform::kKlt;
+    return h;
+  }
   h.frame_count = info.frame_count;
   h.vertex_count = info.vertex_count;
   h.frame_rate = info.frame_rate;
@@ -41,6 +69,15 @@ FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) 
   h.cubic = options.cubic.value_or(options.profile != Profile::kPaper);
   return h;
 }
+
+// The trajectory KLT's search for the step that meets a target: the misses
+// it stops at (relative), its trials at most, the range of Q = -log2(step /
+// diagonal) it searches, and d ln(bpvf) / dQ for a first step.
+constexpr double kKltKgTolerance = 0.015;
+constexpr double kKltBpvfTolerance = 0.008;
+constexpr int kKltMaxTrials = 10;
+constexpr double kKltMinQuality = -20.0, kKltMaxQuality = 30.0;
+constexpr double kKltBitsPerQuality = 0.31;
 
 // One encode: the file's head (header, connectivity), the plan of the rate
 // control (its first pass), the GOFs in order, the tail.
@@ -58,6 +95,18 @@ class SequenceEncoder {
   Status add(uint32_t g, const GofLayout& layout, CodedGof coded, Carry& carry);
   Status finish();
 
+  // The trajectory KLT: every window analysed once, then coded at one step
+  // for the whole sequence (searched for with a target), the last time into
+  // the file.
+  struct WindowTrial {
+    uint64_t bytes = 0;  // of the whole file
+    ErrorMetrics error;
+  };
+  Status code_windows();
+  Status read_window(uint32_t w);
+  StatusOr<WindowTrial> code_all_windows(float step, bool write);
+  StatusOr<float> search_window_step();
+
   const EncoderOptions& options_;
   RangeCheckedSource source_;
   ContainerWriter file_;
@@ -74,14 +123,23 @@ class SequenceEncoder {
   std::optional<ErrorAccumulator> error_;
   EncodeResult result_;
   uint32_t uniform_gofs_ = 0;  // GOFs coded with --quality's one step
+  // The trajectory KLT.
+  CodingGraph graph_;
+  std::vector<WindowAnalysis> analyses_;
+  int64_t window_read_ = -1;  // the window in frames_buffer_
+  uint32_t window_trials_ = 0;
 };
 
 StatusOr<EncodeResult> SequenceEncoder::run() {
   const auto begin = std::chrono::steady_clock::now();
   MESHSEQ_RETURN_IF_ERROR(validate(options_));
   MESHSEQ_RETURN_IF_ERROR(start());
-  if (rate_ && rate_->two_pass()) MESHSEQ_RETURN_IF_ERROR(plan());
-  MESHSEQ_RETURN_IF_ERROR(code_gofs());
+  if (h_.transform == Transform::kKlt) {
+    MESHSEQ_RETURN_IF_ERROR(code_windows());
+  } else {
+    if (rate_ && rate_->two_pass()) MESHSEQ_RETURN_IF_ERROR(plan());
+    MESHSEQ_RETURN_IF_ERROR(code_gofs());
+  }
   MESHSEQ_RETURN_IF_ERROR(finish());
   result_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   return std::move(result_);
@@ -127,8 +185,12 @@ Status SequenceEncoder::start() {
   bits.permutation = 8 * connectivity_.permutation_bytes;
   bits.hf.assign(h_.levels, 0);
 
-  gof_encoder_.emplace(h_, decoded_.connectivity, decoded_.traversal_order, options_.quality, options_.threads);
   error_.emplace(h_.vertex_count);
+  if (h_.transform == Transform::kKlt) {
+    graph_ = coding_graph_for(h_, decoded_.connectivity, decoded_.traversal_order);
+    return {};
+  }
+  gof_encoder_.emplace(h_, decoded_.connectivity, decoded_.traversal_order, options_.quality, options_.threads);
   if (options_.target_bpvf || options_.target_kg) {
     // The default profile plans the whole sequence first; a single GOF
     // needs no plan.
@@ -224,6 +286,138 @@ Status SequenceEncoder::add(uint32_t g, const GofLayout& layout, CodedGof coded,
   return {};
 }
 
+Status SequenceEncoder::read_window(uint32_t w) {
+  if (window_read_ == int64_t{w}) return {};
+  const size_t stride = size_t{h_.vertex_count} * 3;
+  const uint32_t n = h_.gof_frames(w);
+  window_read_ = -1;
+  frames_buffer_.resize(size_t{n} * stride);
+  for (uint32_t t = 0; t < n; ++t) {
+    MESHSEQ_RETURN_IF_ERROR(
+        frames_->read_frame(w * h_.gof_size + t, std::span<float>(frames_buffer_).subspan(t * stride, stride)));
+  }
+  window_read_ = w;
+  return {};
+}
+
+Status SequenceEncoder::code_windows() {
+  for (uint32_t w = 0; w < h_.gof_count(); ++w) {
+    MESHSEQ_RETURN_IF_ERROR(read_window(w));
+    analyses_.push_back(analyse_window(frames_buffer_, h_.gof_frames(w), h_.vertex_count));
+  }
+  float step = std::max(h_.bbox_diagonal, 1e-30f) * static_cast<float>(std::exp2(-options_.quality));
+  if (options_.target_bpvf || options_.target_kg) {
+    MESHSEQ_ASSIGN_OR_RETURN(step, search_window_step());
+  }
+  return code_all_windows(step, true).status();
+}
+
+StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float step, bool write) {
+  const size_t stride = size_t{h_.vertex_count} * 3;
+  ErrorAccumulator error(h_.vertex_count);
+  std::vector<uint64_t> offsets;
+  uint64_t bytes = file_.bytes();
+  PartBits& bits = result_.report.parts;
+  for (uint32_t w = 0; w < h_.gof_count(); ++w) {
+    MESHSEQ_RETURN_IF_ERROR(read_window(w));
+    const uint32_t n = h_.gof_frames(w);
+    const CodedWindow coded =
+        code_window(analyses_[w], frames_buffer_, w, w * h_.gof_size, step, graph_, options_.threads);
+    offsets.push_back(bytes);
+    bytes += coded.chunk.size();
+    for (uint32_t t = 0; t < n; ++t) {
+      const std::span<const float> rec(coded.recon.data() + t * stride, stride);
+      error.add_frame(std::span<const float>(frames_buffer_).subspan(t * stride, stride), rec);
+      if (write) error_->add_frame(std::span<const float>(frames_buffer_).subspan(t * stride, stride), rec);
+      if (write && reconstruction_) MESHSEQ_RETURN_IF_ERROR(reconstruction_->write_frame(rec));
+    }
+    if (!write) continue;
+    MESHSEQ_RETURN_IF_ERROR(file_.add_gof(coded.chunk));
+    GofReport gof;
+    gof.first_frame = w * h_.gof_size;
+    gof.frames = n;
+    gof.bytes = coded.chunk.size();
+    gof.steps.lf = {step, step, step};
+    gof.components = coded.components;
+    gof.basis_bytes = coded.basis_bytes;
+    gof.coefficient_bytes = coded.coefficient_bytes;
+    bits.basis += 8 * coded.basis_bytes;
+    bits.coefficients += 8 * coded.coefficient_bytes;
+    result_.report.gofs.push_back(std::move(gof));
+    if (options_.progress) options_.progress(w * h_.gof_size + n, h_.frame_count);
+  }
+  WindowTrial trial;
+  trial.bytes = bytes + kChunkOverhead + serialize_index(offsets).size() + kTrailerBytes;
+  trial.error = error.result();
+  return trial;
+}
+
+// The step that meets --kg or --bpvf over the sequence: error and bits are
+// monotone in the step, smooth in its logarithm; secant steps on
+// Q = -log2(step / diagonal) against the logarithm of the miss, inside the
+// bracket once two trials straddle the target.
+StatusOr<float> SequenceEncoder::search_window_step() {
+  const bool kg = options_.target_kg.has_value();
+  const double target = kg ? *options_.target_kg : *options_.target_bpvf;
+  const double tolerance = kg ? kKltKgTolerance : kKltBpvfTolerance;
+  const double diagonal = std::max(h_.bbox_diagonal, 1e-30f);
+  const double vertex_frames = static_cast<double>(h_.vertex_count) * h_.frame_count;
+  // g(Q): the log of the miss, increasing in Q (finer steps: less error, more bits).
+  struct Point {
+    double q, g;
+  };
+  std::vector<Point> points;
+  auto trial = [&](double quality) -> Status {
+    MESHSEQ_ASSIGN_OR_RETURN(WindowTrial t, code_all_windows(static_cast<float>(diagonal * std::exp2(-quality)), false));
+    ++window_trials_;
+    const double value = kg ? t.error.kg_error_percent : 8.0 * static_cast<double>(t.bytes) / vertex_frames;
+    const double miss = std::log(std::max(value, 1e-12) / target);
+    points.push_back({quality, kg ? -miss : miss});
+    return {};
+  };
+  // A first guess from the sequences measured (docs/DECISIONS.md): KG 0.15 %
+  // and about 1.6 bpvf near Q = 9.4.
+  double quality = kg ? 9.4 - std::log2(target / 0.15) : 9.4 + std::log(target / 1.6) / kKltBitsPerQuality;
+  for (int i = 0; i < kKltMaxTrials; ++i) {
+    MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, kKltMinQuality, kKltMaxQuality)));
+    if (std::abs(points.back().g) <= std::log1p(tolerance)) break;
+    const Point* below = nullptr;
+    const Point* above = nullptr;
+    for (const Point& p : points) {
+      if (p.g < 0 && (!below || p.q > below->q)) below = &p;
+      if (p.g > 0 && (!above || p.q < above->q)) above = &p;
+    }
+    if (below && above) {
+      const double t = std::clamp(-below->g / (above->g - below->g), 0.1, 0.9);
+      quality = below->q + t * (above->q - below->q);
+    } else {
+      const Point& last = points.back();
+      double slope = kg ? std::log(2.0) : kKltBitsPerQuality;
+      if (points.size() >= 2) {
+        const Point& prev = points[points.size() - 2];
+        if (std::abs(last.q - prev.q) > 1e-9 && (last.g - prev.g) / (last.q - prev.q) > 0.05) {
+          slope = (last.g - prev.g) / (last.q - prev.q);
+        }
+      }
+      quality = last.q - std::clamp(last.g / slope, -6.0, 6.0);
+      if (quality <= kKltMinQuality && last.q <= kKltMinQuality) break;
+      if (quality >= kKltMaxQuality && last.q >= kKltMaxQuality) break;
+    }
+  }
+  // The trial nearest the target (bits: the nearest at or under it, if any).
+  const Point* best = &points.front();
+  for (const Point& p : points) {
+    const bool better = std::abs(p.g) < std::abs(best->g);
+    if (better) best = &p;
+  }
+  if (!kg && best->g > std::log1p(tolerance)) {
+    for (const Point& p : points) {
+      if (p.g <= 0 && (best->g > 0 || p.g > best->g)) best = &p;
+    }
+  }
+  return static_cast<float>(diagonal * std::exp2(-std::clamp(best->q, kKltMinQuality, kKltMaxQuality)));
+}
+
 Status SequenceEncoder::finish() {
   const bool rate_fits = h_.profile != Profile::kPaper;
   PartBits& bits = result_.report.parts;
@@ -244,7 +438,7 @@ Status SequenceEncoder::finish() {
   result_.report.model_rate_fits = rate_fits && !result_.report.model.empty();
   const ErrorMetrics e = error_->result();
   result_.error = {e.kg_error_percent, e.rmse, e.max_abs_error, e.psnr_db};
-  result_.attempts = uniform_gofs_ + (rate_ ? rate_->attempts() : 0);
+  result_.attempts = uniform_gofs_ + (rate_ ? rate_->attempts() : 0) + window_trials_;
   return {};
 }
 
@@ -331,7 +525,17 @@ Status validate(const EncodeOptions& o) {
   if (o.clusters && (*o.clusters < 1 || *o.clusters > codec::kMaxClusters)) {
     return InvalidArgument("--clusters {} is out of range (1..64)", *o.clusters);
   }
-  if (o.gof != 0 && o.gof % (1u << o.levels) != 0) {
+  const bool klt = codec::transform_of(o) == TemporalTransform::kKlt;
+  if (klt && o.profile == Profile::kPaper) {
+    return InvalidArgument("--transform klt is not the paper's: --profile paper has the lifting only");
+  }
+  if (o.window > codec::kMaxWindow) {
+    return InvalidArgument("--window {} is out of range (0..{})", o.window, codec::kMaxWindow);
+  }
+  if (klt && o.keep_model) {
+    return InvalidArgument("--keep-model keeps the lifting's bit allocation model: it needs --transform lifting");
+  }
+  if (!klt && o.gof != 0 && o.gof % (1u << o.levels) != 0) {
     return InvalidArgument("--gof {} must be a multiple of 2^levels = {} (or 0 for the whole sequence)", o.gof,
                            1u << o.levels);
   }

@@ -35,10 +35,11 @@ std::vector<uint8_t> serialize_header(const FileHeader& h) {
   w.write_le(static_cast<uint8_t>((h.compensation ? 1 : 0) | (h.lookahead_reference << 1) | (h.cubic ? 4 : 0) |
                                   (h.traversal_order ? 8 : 0)));
   w.write_le(h.bbox_diagonal);
+  if (h.format_version() >= 3) w.write_le(static_cast<uint8_t>(h.transform));
   return std::move(w.bytes());
 }
 
-StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits) {
+StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits, uint16_t version) {
   ByteReader r(payload);
   FileHeader h;
   uint8_t profile = 0, flags = 0;
@@ -47,6 +48,10 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
       !r.read_le(&h.clusters) || !r.read_le(&profile) || !r.read_le(&flags) || !r.read_le(&h.bbox_diagonal)) {
     return Corrupt("header chunk too short ({} bytes)", payload.size());
   }
+  uint8_t transform = 0;
+  if (version >= 3 && !r.read_le(&transform)) return Corrupt("header chunk too short ({} bytes)", payload.size());
+  if (transform > 1) return Unsupported("header: unknown temporal transform {}", transform);
+  h.transform = static_cast<Transform>(transform);
   if (!r.at_end()) return Corrupt("header chunk has {} unexpected bytes", r.remaining());
   if (h.frame_count == 0 || h.vertex_count == 0) {
     return Corrupt("header: {} frames x {} vertices", h.frame_count, h.vertex_count);
@@ -77,7 +82,16 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
       !std::isfinite(h.bbox_diagonal) || h.bbox_diagonal < 0) {
     return Corrupt("header: invalid frame rate, start time or bounding box");
   }
-  const uint64_t gof_bytes = (uint64_t{h.gof_size} + 1) * h.vertex_count * 3 * 8;
+  if (h.transform == Transform::kKlt) {
+    if (h.profile != Profile::kDefault || h.levels != 0 || h.clusters != 1 || h.compensation) {
+      return Corrupt("header: a trajectory KLT file with profile {}, {} levels, {} clusters, compensation {}", profile,
+                     h.levels, h.clusters, h.compensation);
+    }
+    if (h.gof_size > kMaxWindow) return Corrupt("header: window of {} frames (at most {})", h.gof_size, kMaxWindow);
+  }
+  // A window holds its frames, its coefficients and their quantized values.
+  const uint64_t per_frame_value = h.transform == Transform::kKlt ? 12 : 8;
+  const uint64_t gof_bytes = (uint64_t{h.gof_size} + 1) * h.vertex_count * 3 * per_frame_value;
   if (gof_bytes > limits.max_gof_bytes) {
     return LimitExceeded("header: a GOF of {} frames x {} vertices needs {} bytes, over the decoder limit of {}",
                          h.gof_size, h.vertex_count, gof_bytes, limits.max_gof_bytes);
@@ -85,15 +99,16 @@ StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const Decode
   return h;
 }
 
-Header public_header(const FileHeader& h, uint16_t format_version) {
+Header public_header(const FileHeader& h) {
   Header p;
-  p.format_version = format_version;
+  p.format_version = h.format_version();
   p.frame_count = h.frame_count;
   p.vertex_count = h.vertex_count;
   p.face_count = h.face_count;
   p.frame_rate = h.frame_rate;
   p.start_time = h.start_time;
   p.profile = h.profile;
+  p.transform = h.transform;
   p.gof_size = h.gof_size;
   p.gof_count = h.gof_count();
   p.levels = h.levels;
@@ -188,7 +203,7 @@ Status ContainerWriter::write(std::span<const uint8_t> bytes) {
 Status ContainerWriter::begin(const FileHeader& header, std::span<const uint8_t> connectivity) {
   ByteWriter w;
   w.write_bytes(kMagic.data(), kMagic.size());
-  w.write_le(kFormatVersion);
+  w.write_le(header.format_version());
   w.write_le(uint16_t{0});  // reserved
   append_chunk(w, ChunkType::kHeader, serialize_header(header));
   append_chunk(w, ChunkType::kConnectivity, connectivity);
@@ -222,14 +237,14 @@ StatusOr<FileHead> read_head(const ByteSource& src, const DecodeOptions& limits)
   }
   FileHead head;
   head.version = static_cast<uint16_t>(pre[8] | pre[9] << 8);
-  if (head.version != kFormatVersion) {
-    return Unsupported("{}: format version {} (offset 8), this decoder reads version {}", name, head.version,
-                       kFormatVersion);
+  if (head.version < kOldestFormatVersion || head.version > kFormatVersion) {
+    return Unsupported("{}: format version {} (offset 8), this decoder reads versions {} to {}", name, head.version,
+                       kOldestFormatVersion, kFormatVersion);
   }
   std::vector<uint8_t> payload;
   uint64_t next = 0;
   MESHSEQ_RETURN_IF_ERROR(read_chunk(src, kPreambleBytes, ChunkType::kHeader, &payload, &next));
-  auto header = parse_header(payload, limits);
+  auto header = parse_header(payload, limits, head.version);
   if (!header.ok()) return std::move(header).take_status().context(fmt::format("{}: offset {}", name, kPreambleBytes));
   head.header = *header;
   head.connectivity_offset = next;

@@ -22,12 +22,17 @@
 #include "meshseq/core/byte_io.h"
 #include "meshseq/core/file.h"
 #include "meshseq/core/status.h"
+#include "meshseq/meshseq.h"
 
 namespace meshseq::codec {
 
 inline constexpr std::array<uint8_t, 8> kMagic = {0x89, 'M', 'S', 'Q', '\r', '\n', 0x1a, '\n'};
 inline constexpr std::array<uint8_t, 4> kTrailerMagic = {'M', 'S', 'Q', '$'};
-inline constexpr uint16_t kFormatVersion = 2;
+// The newest format version; a file is written in the oldest version that
+// holds it (version 2 without the trajectory KLT), and the decoder reads
+// versions kOldestFormatVersion..kFormatVersion (docs/FORMAT.md).
+inline constexpr uint16_t kFormatVersion = 3;
+inline constexpr uint16_t kOldestFormatVersion = 2;
 inline constexpr size_t kPreambleBytes = 12;
 inline constexpr size_t kTrailerBytes = 12;
 inline constexpr size_t kChunkOverhead = 9;  // type + length + crc
@@ -43,6 +48,11 @@ enum class ChunkType : uint8_t {
 // Format limits the encoder keeps to and the decoder checks (docs/FORMAT.md).
 inline constexpr uint32_t kMaxLevels = 10;
 inline constexpr uint32_t kMaxClusters = 64;
+// Frames per window of the trajectory KLT (the encoder holds one window).
+inline constexpr uint32_t kMaxWindow = 256;
+
+// The temporal transform of a file's chunks (format version 3 on).
+using Transform = TemporalTransform;
 
 struct FileHeader {
   uint32_t frame_count = 0;
@@ -59,6 +69,12 @@ struct FileHeader {
   bool cubic = false;               // four-tap temporal prediction (gof_layout.h)
   bool traversal_order = false;     // code vertices in the connectivity traversal's order
   float bbox_diagonal = 0.0f;       // of the first frame
+  // kKlt: every chunk is a window (format/window_chunk.h) of gof_size frames
+  // (the last may be shorter); levels 0, one cluster, no compensation.
+  Transform transform = Transform::kLifting;
+
+  // The format version that holds this header.
+  uint16_t format_version() const { return transform == Transform::kLifting ? 2 : 3; }
 
   uint32_t gof_count() const { return (frame_count + gof_size - 1) / gof_size; }
   // Frames of GOF g (the last may be shorter), and whether a frame follows it.
@@ -67,10 +83,11 @@ struct FileHeader {
 };
 
 // What the public API shows of a header.
-Header public_header(const FileHeader& h, uint16_t format_version = kFormatVersion);
+Header public_header(const FileHeader& h);
 
 std::vector<uint8_t> serialize_header(const FileHeader& h);
-StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits);
+// `version`: the file's format version (version 2 has no transform byte).
+StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits, uint16_t version);
 
 // Appends a framed chunk to `out`.
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload);

@@ -1,0 +1,234 @@
+#include "meshseq/codec/klt_encoder.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "meshseq/codec/quantization.h"
+#include "meshseq/codec/spatial_quantizer.h"
+
+namespace meshseq::codec {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// Components with coefficients of rms below this many steps are not tried.
+constexpr double kPrefilter = 0.2;
+// Bits a component costs besides its streams (its share of the side
+// information).
+constexpr double kComponentSideBits = 16.0;
+
+// Y (3n x V): Y(a n + t, v) = frame t, vertex v, axis a.
+MatrixXd trajectories(std::span<const float> frames, uint32_t n, uint32_t vertices) {
+  MatrixXd y(3 * Index{n}, Index{vertices});
+  const size_t stride = 3 * size_t{vertices};
+  for (uint32_t t = 0; t < n; ++t) {
+    const float* f = frames.data() + t * stride;
+    for (uint32_t v = 0; v < vertices; ++v) {
+      for (uint32_t a = 0; a < 3; ++a) y(Index{a} * n + t, v) = f[3 * size_t{v} + a];
+    }
+  }
+  return y;
+}
+
+struct Quantized {
+  QuantizedBasis basis;  // the candidates' quantized vectors
+  MatrixXd b;            // their dequantized values (as the decoder's floats), 3n x K
+};
+
+Quantized quantize_basis(const WindowAnalysis& a, uint32_t count, double q) {
+  Quantized out;
+  const uint32_t rows = 3 * a.n;
+  out.basis.rows = rows;
+  out.basis.components = count;
+  out.basis.values.resize(size_t{count} * rows);
+  out.b.resize(rows, count);
+  for (uint32_t k = 0; k < count; ++k) {
+    const double s = std::sqrt(a.energy[k]);
+    const int32_t e = static_cast<int32_t>(
+        std::clamp(std::round(8.0 * std::log2(q / s)), double{-kMaxBasisExponent}, double{kMaxBasisExponent}));
+    const float step = basis_step(e);
+    out.basis.exponents.push_back(e);
+    int32_t* v = out.basis.values.data() + size_t{k} * rows;
+    for (uint32_t r = 0; r < rows; ++r) {
+      const double x = std::nearbyint(a.vectors[size_t{k} * rows + r] / step);
+      v[r] = static_cast<int32_t>(std::clamp(x, double{-kMaxBasisValue}, double{kMaxBasisValue}));
+      out.b(r, k) = static_cast<double>(static_cast<float>(v[r]) * step);
+    }
+    out.basis.orders.push_back(best_basis_order(std::span<const int32_t>(v, rows), a.n));
+  }
+  return out;
+}
+
+// The coefficient fields of `c` (K x V) as ceil(K / 3) spatial frames coded
+// in two streams; `values` receives the decoded values.
+struct CodedFields {
+  std::vector<int32_t> values;
+  std::vector<uint8_t> first, second;
+  uint32_t first_stream = 0;
+};
+
+CodedFields code_fields(const MatrixXd& c, float q, const CodingGraph& graph) {
+  const uint32_t k_count = static_cast<uint32_t>(c.rows()), vertices = static_cast<uint32_t>(c.cols());
+  const uint32_t m_count = (k_count + 2) / 3;
+  const size_t stride = 3 * size_t{vertices};
+  std::vector<float> input(m_count * stride, 0.0f);
+  for (uint32_t k = 0; k < k_count; ++k) {
+    float* f = input.data() + (k / 3) * stride + k % 3;
+    for (uint32_t v = 0; v < vertices; ++v) f[3 * size_t{v}] = static_cast<float>(c(k, v));
+  }
+  CodedFields out;
+  out.values.assign(m_count * stride, 0);
+  std::vector<Predictors> predictors(m_count);
+  out.first_stream = first_stream_frames(m_count);
+  const std::vector<SpatialFrame> a =
+      coefficient_spatial_frames(out.values, predictors, 0, out.first_stream, vertices, input.data(), q);
+  const std::vector<SpatialFrame> b =
+      coefficient_spatial_frames(out.values, predictors, out.first_stream, m_count, vertices, input.data(), q);
+  if (!a.empty()) {
+    spatial_quantize(a, graph, true);
+    out.first = encode_spatial(a, graph, true);
+  }
+  if (!b.empty()) {
+    spatial_quantize(b, graph, false);
+    out.second = encode_spatial(b, graph, false);
+  }
+  return out;
+}
+
+// Bits of component k's coefficients coded alone (one frame, x only) and
+// their dequantized values.
+double code_alone(const MatrixXd& c, Index k, float q, const CodingGraph& graph, VectorXd* dequantized) {
+  const uint32_t vertices = static_cast<uint32_t>(c.cols());
+  std::vector<float> input(3 * size_t{vertices}, 0.0f);
+  for (uint32_t v = 0; v < vertices; ++v) input[3 * size_t{v}] = static_cast<float>(c(k, v));
+  std::vector<int32_t> values(input.size(), 0);
+  Predictors predictors{};
+  SpatialFrame f;
+  f.values = values.data();
+  f.predictors = &predictors;
+  f.input = input.data();
+  f.step = {q, 1.0f, 1.0f};
+  spatial_quantize(std::span<const SpatialFrame>(&f, 1), graph, true);
+  const double bits = 8.0 * static_cast<double>(encode_spatial(std::span<const SpatialFrame>(&f, 1), graph, true).size());
+  dequantized->resize(vertices);
+  for (uint32_t v = 0; v < vertices; ++v) (*dequantized)[v] = dequantize(values[3 * size_t{v}], q, kFractionBits);
+  return bits;
+}
+
+// The components worth their bits among the candidates (indices into them).
+std::vector<uint32_t> choose_components(const Quantized& qb, const MatrixXd& y, const MatrixXd& c, float q,
+                                        const CodingGraph& graph) {
+  const Index k_count = c.rows();
+  MatrixXd cq(k_count, c.cols());
+  std::vector<double> bits(static_cast<size_t>(k_count));
+  for (Index k = 0; k < k_count; ++k) {
+    VectorXd row;
+    bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
+    cq.row(k) = row.transpose();
+    QuantizedBasis one;
+    one.rows = qb.basis.rows;
+    one.components = 1;
+    one.exponents = {0};
+    one.orders = {qb.basis.orders[static_cast<size_t>(k)]};
+    one.values.assign(qb.basis.values.begin() + k * qb.basis.rows, qb.basis.values.begin() + (k + 1) * qb.basis.rows);
+    bits[static_cast<size_t>(k)] += 8.0 * static_cast<double>(encode_basis(one).size()) + kComponentSideBits;
+  }
+  // The squared error that dropping component k adds to the reconstruction
+  // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2.
+  const MatrixXd p = y * cq.transpose();
+  const MatrixXd g = cq * cq.transpose();
+  const MatrixXd rc = p - qb.b * g;
+  const double lambda = static_cast<double>(q) * q * std::log(2.0) / 6.0;
+  std::vector<uint32_t> kept;
+  for (Index k = 0; k < k_count; ++k) {
+    const double added = 2.0 * qb.b.col(k).dot(rc.col(k)) + qb.b.col(k).squaredNorm() * g(k, k);
+    if (added > lambda * bits[static_cast<size_t>(k)]) kept.push_back(static_cast<uint32_t>(k));
+  }
+  return kept;
+}
+
+}  // namespace
+
+WindowAnalysis analyse_window(std::span<const float> frames, uint32_t n, uint32_t vertices) {
+  const MatrixXd y = trajectories(frames, n, vertices);
+  MatrixXd cov = MatrixXd::Zero(y.rows(), y.rows());
+  cov.selfadjointView<Eigen::Lower>().rankUpdate(y);
+  Eigen::SelfAdjointEigenSolver<MatrixXd> eig(cov.selfadjointView<Eigen::Lower>());
+  WindowAnalysis a;
+  a.n = n;
+  a.vertices = vertices;
+  const Index rows = y.rows();
+  // Eigen sorts increasingly; the components with some energy, decreasingly.
+  for (Index i = rows - 1; i >= 0; --i) {
+    const double e = eig.eigenvalues()[i];
+    if (!(e > 0.0)) break;
+    a.energy.push_back(e);
+    const auto col = eig.eigenvectors().col(i);
+    a.vectors.insert(a.vectors.end(), col.data(), col.data() + rows);
+  }
+  a.count = static_cast<uint32_t>(a.energy.size());
+  return a;
+}
+
+CodedWindow code_window(const WindowAnalysis& a, std::span<const float> frames, uint32_t index, uint32_t first_frame,
+                        float step, const CodingGraph& graph, unsigned threads) {
+  const double q = step;
+  const uint32_t vertices = a.vertices;
+  uint32_t candidates = 0;
+  while (candidates < a.count && std::sqrt(a.energy[candidates] / vertices) >= kPrefilter * q) ++candidates;
+  WindowChunk chunk;
+  chunk.index = index;
+  chunk.first_frame = first_frame;
+  chunk.frames = a.n;
+  chunk.step = step;
+  CodedWindow out;
+  out.recon.assign(size_t{a.n} * 3 * vertices, 0.0f);
+  std::vector<uint8_t> basis_bytes;
+  CodedFields fields;
+  if (candidates > 0) {
+    const MatrixXd y = trajectories(frames, a.n, vertices);
+    Quantized qb = quantize_basis(a, candidates, q);
+    const MatrixXd bty = qb.b.transpose() * y;
+    const MatrixXd c_all = (qb.b.transpose() * qb.b).ldlt().solve(bty);
+    const std::vector<uint32_t> kept = choose_components(qb, y, c_all, step, graph);
+    // The kept components' basis, and the coefficients fitted to it.
+    QuantizedBasis basis;
+    basis.rows = qb.basis.rows;
+    basis.components = static_cast<uint32_t>(kept.size());
+    MatrixXd b(qb.b.rows(), static_cast<Index>(kept.size()));
+    MatrixXd kty(static_cast<Index>(kept.size()), y.cols());
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const uint32_t k = kept[i];
+      basis.exponents.push_back(qb.basis.exponents[k]);
+      basis.orders.push_back(qb.basis.orders[k]);
+      basis.values.insert(basis.values.end(), qb.basis.values.begin() + size_t{k} * basis.rows,
+                          qb.basis.values.begin() + size_t{k + 1} * basis.rows);
+      b.col(static_cast<Index>(i)) = qb.b.col(k);
+      kty.row(static_cast<Index>(i)) = bty.row(k);
+    }
+    if (!kept.empty()) {
+      const MatrixXd c = (b.transpose() * b).ldlt().solve(kty);
+      basis_bytes = encode_basis(basis);
+      fields = code_fields(c, step, graph);
+      const std::vector<float> bf = basis.dequantized();
+      const std::vector<float> cf = dequantize_coefficients(fields.values, basis.components, vertices, step);
+      synthesize_window(bf, cf, a.n, basis.components, vertices, out.recon.data(), threads);
+    }
+    chunk.components = basis.components;
+  }
+  chunk.first_stream = fields.first_stream;
+  chunk.basis = basis_bytes;
+  chunk.first = fields.first;
+  chunk.second = fields.second;
+  out.chunk = framed_chunk(ChunkType::kGof, serialize_window_chunk(chunk));
+  out.components = chunk.components;
+  out.basis_bytes = basis_bytes.size();
+  out.coefficient_bytes = fields.first.size() + fields.second.size();
+  return out;
+}
+
+}  // namespace meshseq::codec

@@ -1,0 +1,102 @@
+// The default profile's data-adaptive temporal transform (format version 3):
+// a trajectory KLT per window of frames, both sides (the encoder's analysis
+// and choices are klt_encoder.h's).
+//
+// A window of n frames is V trajectories of 3n values, vertex v's
+// y_v = (x_v(0..n-1), y_v(0..n-1), z_v(0..n-1)). The encoder sends K basis
+// vectors b_k of length 3n (principal components of the y_v, not centred:
+// the first carries the mean) and per component k a coefficient field c_k
+// over the vertices; the decoder synthesizes
+//   x(t, v, a) = sum_k B[a n + t][k] c_k(v),  k = 0, 1, ..., K - 1,
+// in float, in that order, so encoder, decoder and WASM agree bit for bit.
+//
+// Streams of a window ('G' chunk, format/window_chunk.h):
+//   basis: per component its step exponent e_k (the step is 2^(e_k / 8),
+//     coded as the difference to the previous component's), its prediction
+//     order along time (0, 1 or 2, restarting at each axis's segment of n
+//     entries) and the 3n integer residuals, each with a context on the
+//     previous residual's magnitude;
+//   coefficients: the fields as frames of the spatial coder (spatial_coder.h,
+//     its predictors and contexts unchanged), components 3m, 3m + 1, 3m + 2
+//     as x, y, z of frame m, all with the window's one step; frames
+//     0..first_stream-1 in the first stream (LF mode), the rest in the
+//     second (HF mode), so that two threads decode a window.
+// docs/DECISIONS.md ("Temporal transform: lifting or trajectory KLT") has
+// the measurements behind each choice.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "meshseq/codec/coding_graph.h"
+#include "meshseq/codec/format/container.h"
+#include "meshseq/codec/format/window_chunk.h"
+#include "meshseq/codec/spatial_coder.h"
+#include "meshseq/codec/stream_fault.h"
+#include "meshseq/core/huge_pages.h"
+#include "meshseq/core/status.h"
+
+namespace meshseq::codec {
+
+// Basis step exponents (steps 2^(e/8)) and quantized basis entries.
+inline constexpr int32_t kMaxBasisExponent = 1000;
+inline constexpr int32_t kMaxBasisValue = int32_t{1} << 24;
+
+// 2^(exponent / 8), exactly the same float everywhere (no libm).
+float basis_step(int32_t exponent);
+
+// A window's basis as coded: per component its step exponent, prediction
+// order and 3n quantized entries (component-major).
+struct QuantizedBasis {
+  uint32_t rows = 0;  // 3n
+  uint32_t components = 0;
+  std::vector<int32_t> exponents;
+  std::vector<uint8_t> orders;
+  std::vector<int32_t> values;  // components x rows
+
+  // The dequantized basis, rows x components, row-major (the synthesis's).
+  std::vector<float> dequantized() const;
+};
+
+// The prediction order (0, 1, 2) that costs component k least.
+uint8_t best_basis_order(std::span<const int32_t> values, uint32_t segment);
+std::vector<uint8_t> encode_basis(const QuantizedBasis& basis);
+// `basis` has rows and components set; false (and `fault`) on corrupt data.
+bool decode_basis(std::span<const uint8_t> bytes, QuantizedBasis* basis, StreamFault* fault);
+
+// Coefficient frames of the first stream, of `frames` in all.
+uint32_t first_stream_frames(uint32_t frames);
+
+// Decoded coefficient values (1/16 step, vertex layout, 3 per vertex) of
+// frames [first, last), as the spatial coder's frames; `input` and the step
+// are the encoder's.
+std::vector<SpatialFrame> coefficient_spatial_frames(std::vector<int32_t>& values, std::vector<Predictors>& predictors,
+                                                     uint32_t first, uint32_t last, uint32_t vertices,
+                                                     const float* input, float step);
+
+// Coefficient fields (components x vertices, row-major) from the decoded
+// values of ceil(K / 3) frames.
+std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint32_t components, uint32_t vertices,
+                                           float step);
+
+// out (n x 3V, frame-major) = B C, B rows x K (rows = 3n), C K x V. Vertices
+// [vertex_begin, vertex_end) only.
+void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
+                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end,
+                       float* out);
+// All vertices, on up to `threads` threads.
+void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
+                       uint32_t components, uint32_t vertices, float* out, unsigned threads);
+
+// Decodes window g's chunk `payload` into `frames` (frames x 3V).
+// `context` prefixes the error messages ("file: GOF g (offset o)").
+Status decode_window(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g, const CodingGraph& graph,
+                     unsigned threads, const std::string& context, HugeVector<float>& frames);
+
+// What the report shows of a window (no entropy decoding).
+StatusOr<WindowChunk> window_framing(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g);
+// `chunk_bytes`: the chunk's size, framing included.
+GofReport window_report(const WindowChunk& w, uint64_t chunk_bytes);
+
+}  // namespace meshseq::codec
