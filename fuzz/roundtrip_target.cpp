@@ -65,6 +65,10 @@ Case make_case(Bytes& in) {
   if (flags & 8) o.lookahead = in.flag() ? LookaheadReference::kFirstFrame : LookaheadReference::kLastFrame;
   if (flags & 16) o.cubic = in.flag();
   if (flags & 32) o.rate_plan = in.flag() ? RatePlan::kSequence : RatePlan::kGof;
+  // The trajectory KLT (default profile), windows of the GOF's length.
+  const bool klt = (flags & 64) && o.profile == Profile::kDefault;
+  o.transform = klt ? TemporalTransform::kKlt : TemporalTransform::kLifting;
+  if (klt) o.window = o.gof;
   const uint8_t rate = in.u8();
   if (rate % 4 == 1) {
     o.target_bpvf = 0.05 * std::exp2((rate >> 2) % 11);  // 0.05 .. 51.2
@@ -178,6 +182,10 @@ int roundtrip(const uint8_t* data, size_t size) {
     FUZZ_CHECK(std::memcmp(xyz.data(), expected, stride * sizeof(float)) == 0,
                "frame {}: decoder and encoder reconstruction differ: {}", k,
                first_difference(xyz.data(), expected, stride));
+    // The KLT keeps no per-coordinate bound (a component it drops moves
+    // every vertex by what it held): its decoder agreeing with the encoder
+    // is what is checked.
+    if (h.transform == TemporalTransform::kKlt) continue;
     const uint32_t g = k / h.gof_size;
     const auto bound = error_bound(h, report->gofs[g], g > 0 ? &report->gofs[g - 1] : nullptr);
     const std::span<const float> original = s.frame(k);

@@ -205,6 +205,7 @@ py::dict header_dict(const Header& h, uint64_t bytes) {
   d["frame_rate"] = h.frame_rate;
   d["start_time"] = h.start_time;
   d["profile"] = profile_name(h.profile);
+  d["transform"] = h.transform == TemporalTransform::kKlt ? "klt" : "lifting";
   d["gof_size"] = h.gof_size;
   d["gof_count"] = h.gof_count;
   d["levels"] = h.levels;
@@ -309,7 +310,8 @@ py::bytes encode(const py::handle& positions_obj, const py::handle& faces_obj, s
                  std::optional<double> bpvf, std::optional<double> quality, const std::string& profile,
                  std::optional<int64_t> gof, bool keep_vertex_order, std::optional<int64_t> levels,
                  std::optional<int64_t> clusters, bool compensation, const std::string& rate_plan, bool keep_model,
-                 double frame_rate, int64_t threads) {
+                 double frame_rate, int64_t threads, const std::optional<std::string>& transform,
+                 std::optional<int64_t> window) {
   FloatArray positions = as_positions(positions_obj, "positions");
   const SequenceInfo info = info_of(positions, frame_rate);
   std::optional<Connectivity> faces = as_faces(faces_obj, info.vertex_count);
@@ -326,6 +328,16 @@ py::bytes encode(const py::handle& positions_obj, const py::handle& faces_obj, s
   o.rate_plan = parse_rate_plan(rate_plan);
   o.keep_model = keep_model;
   o.threads = option_u32(threads, "threads");
+  if (transform) {
+    if (*transform == "klt") {
+      o.transform = TemporalTransform::kKlt;
+    } else if (*transform == "lifting") {
+      o.transform = TemporalTransform::kLifting;
+    } else {
+      raise_invalid("transform must be \"klt\" or \"lifting\", not \"" + *transform + "\"");
+    }
+  }
+  if (window) o.window = option_u32(*window, "window");
   check(validate(o));
   std::vector<uint8_t> out;
   {
@@ -434,6 +446,7 @@ PYBIND11_MODULE(_meshseq, m) {
         py::arg("gof") = py::none(), py::arg("keep_vertex_order") = true, py::arg("levels") = py::none(),
         py::arg("clusters") = py::none(), py::arg("compensation") = true, py::arg("rate_plan") = "auto",
         py::arg("keep_model") = false, py::arg("frame_rate") = 0.0, py::arg("threads") = 0,
+        py::arg("transform") = py::none(), py::arg("window") = py::none(),
         R"(Compresses an animation into the bytes of a .msq file.
 
 positions: float32 array (frames, vertices, 3), finite (other floating
@@ -443,8 +456,11 @@ Rate control, the options of `meshseq encode`: kg, a target KG error in
 percent; bpvf, a target in bits per vertex per frame; or neither, one
 quantizer step per subband of the first frame's bounding-box diagonal x
 2^-quality (default 10). profile: "default" (the best coder) or "paper"
-(exactly the paper's). gof: frames per group of frames (default 32, a
-multiple of 2^levels; 0 = the whole sequence). keep_vertex_order: send the
+(exactly the paper's). transform: "klt" (a trajectory KLT per window of
+frames, the default profile's default) or "lifting" (the paper's, over
+groups of frames); window: KLT frames per window (1..256; default: nearly
+equal windows of at most 256). gof: lifting frames per group of frames
+(default 32, a multiple of 2^levels; 0 = the whole sequence). keep_vertex_order: send the
 permutation that restores the input order (else decoded vertices come in
 the coder's order). levels (default 4), clusters (default 4 for "paper",
 else 1), compensation, rate_plan ("auto", "sequence", "gof"), keep_model,

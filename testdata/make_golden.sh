@@ -47,21 +47,40 @@ mkdir -p "$tmp/v"
 # a .pc2 input has no faces (a point cloud). The default GOF is 32 frames
 # with 4 levels, so 20 frames are one GOF; "--gof 8 --levels 2" on 19 frames
 # gives GOFs of 8, 8 and 3 frames.
-cases=(
-  "default|tube 20 glb|"
-  "paper|tube 20 glb|--profile paper --clusters 1"
-  "paper-clusters|tube 20 glb|--profile paper --clusters 4"
-  "gofs-default|tube 19 glb|--gof 8 --levels 2"
-  "gofs-paper-clusters|tube 19 glb|--profile paper --clusters 4 --gof 8 --levels 2"
-  "no-vertex-order|grid 20 glb|--no-vertex-order"
-  "no-compensation|grid 20 glb|--no-compensation"
-  "point-cloud|tube 20 pc2|"
-  "one-frame|tube 1 glb|"
-  "keep-model|tube 19 glb|--kg 0.5 --keep-model --gof 8 --levels 2"
-  "bpvf|grid 20 glb|--bpvf 6"
-  "kg-paper|tube 20 glb|--profile paper --kg 1"
-  "quality|grid 20 glb|--quality 12"
-)
+if [ "$version" = 2 ]; then
+  cases=(
+    "default|tube 20 glb|"
+    "paper|tube 20 glb|--profile paper --clusters 1"
+    "paper-clusters|tube 20 glb|--profile paper --clusters 4"
+    "gofs-default|tube 19 glb|--gof 8 --levels 2"
+    "gofs-paper-clusters|tube 19 glb|--profile paper --clusters 4 --gof 8 --levels 2"
+    "no-vertex-order|grid 20 glb|--no-vertex-order"
+    "no-compensation|grid 20 glb|--no-compensation"
+    "point-cloud|tube 20 pc2|"
+    "one-frame|tube 1 glb|"
+    "keep-model|tube 19 glb|--kg 0.5 --keep-model --gof 8 --levels 2"
+    "bpvf|grid 20 glb|--bpvf 6"
+    "kg-paper|tube 20 glb|--profile paper --kg 1"
+    "quality|grid 20 glb|--quality 12"
+  )
+else
+  # Version 3: the trajectory KLT (files with the lifting stay version 2).
+  # Windows of 8, 8, 3 frames, of 1 frame, of 7, 7, 6, and a window asked
+  # longer than the sequence.
+  cases=(
+    "default|tube 20 glb|"
+    "windows|tube 19 glb|--window 8"
+    "window-of-one|tube 5 glb|--window 1"
+    "odd-windows|grid 20 glb|--window 7"
+    "long-window|tube 12 glb|--window 200"
+    "no-vertex-order|grid 20 glb|--no-vertex-order"
+    "point-cloud|tube 20 pc2|"
+    "one-frame|tube 1 glb|"
+    "bpvf|grid 20 glb|--bpvf 6"
+    "kg|tube 20 glb|--kg 0.5"
+    "quality|grid 20 glb|--quality 12"
+  )
+fi
 for c in "${cases[@]}"; do
   IFS='|' read -r name input options <<<"$c"
   read -r kind frames ext <<<"$input"

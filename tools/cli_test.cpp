@@ -55,7 +55,8 @@ TEST(CodecCli, EncodeDecodeInfoAndEval) {
   EXPECT_EQ(ij["frames"], 40);
   EXPECT_EQ(ij["bytes"], j["bytes"]);
   uint64_t parts = 0;
-  for (const char* part : {"header", "connectivity", "permutation", "compensation", "lf", "hf"}) {
+  for (const char* part :
+       {"header", "connectivity", "permutation", "compensation", "lf", "hf", "basis", "coefficients"}) {
     ASSERT_TRUE(ij["bits"].contains(part)) << part;
     parts += ij["bits"][part].get<uint64_t>();
   }
@@ -80,8 +81,8 @@ TEST(CodecCli, EncodeDecodeInfoAndEval) {
 TEST(CodecCli, VerboseProgressIntoAPipeIsOneLinePerUpdate) {
   TempDir dir;
   const std::string in = write_sample(dir);
-  auto e =
-      run_meshseq({"encode", "-i", in, "-o", dir.file("v.msq"), "--quality", "6", "--gof", "8", "--levels", "3", "-v"});
+  auto e = run_meshseq({"encode", "-i", in, "-o", dir.file("v.msq"), "--quality", "6", "--transform", "lifting",
+                        "--gof", "8", "--levels", "3", "-v"});
   ASSERT_EQ(e.exit_code, 0) << e.err;
   EXPECT_EQ(e.err.find('\r'), std::string::npos) << e.err;
   // 40 frames in GOFs of 8: five updates.
@@ -98,8 +99,8 @@ TEST(CodecCli, SubbandReportsInEncodeAndInfo) {
     for (std::vector<std::string> mode : {std::vector<std::string>{"--bpvf", "3"}, {"--kg", "0.5"}}) {
       SCOPED_TRACE(std::string(profile) + " " + mode[0]);
       const std::string msq = dir.file("m.msq"), report = dir.file("m.json");
-      std::vector<std::string> args{"encode", "-i",           in,   "-o",  msq, "-y", "--profile",
-                                    profile,  "--keep-model", "-r", report};
+      std::vector<std::string> args{"encode", "-i",           in,   "-o",   msq,           "-y",     "--profile",
+                                    profile,  "--keep-model", "-r", report, "--transform", "lifting"};
       args.insert(args.end(), mode.begin(), mode.end());
       auto e = run_meshseq(args);
       ASSERT_EQ(e.exit_code, 0) << e.err;
@@ -154,7 +155,9 @@ TEST(CodecCli, SubbandReportsInEncodeAndInfo) {
   // Without --keep-model info still lists steps and actual bits, and says
   // where the model is; with --quality there is no model at all.
   const std::string msq = dir.file("q.msq"), report = dir.file("q.json");
-  ASSERT_EQ(run_meshseq({"encode", "-i", in, "-o", msq, "--quality", "8", "-r", report}).exit_code, 0);
+  ASSERT_EQ(
+      run_meshseq({"encode", "-i", in, "-o", msq, "--quality", "8", "--transform", "lifting", "-r", report}).exit_code,
+      0);
   auto j = nlohmann::json::parse(testing::read_bytes(report));
   EXPECT_TRUE(j["predicted_bits_total"].is_null());
   EXPECT_NE(j["model"].get<std::string>().find("none"), std::string::npos);
@@ -182,7 +185,12 @@ TEST(CodecCli, DamagedFilesAndBadOptions) {
   testing::write_bytes(dir.file("flip.msq"), bytes);
   expect_one_error_line(run_meshseq({"decode", "-i", dir.file("flip.msq"), "-o", dir.file("y.pc2")}), "CRC");
   // Usage errors exit 2.
-  EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--gof", "30"}).exit_code, 2);
+  EXPECT_EQ(
+      run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--transform", "lifting", "--gof", "30"}).exit_code, 2);
+  EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--window", "257"}).exit_code, 2);
+  EXPECT_EQ(
+      run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--profile", "paper", "--transform", "klt"}).exit_code,
+      2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--bpvf", "1", "--kg", "1"}).exit_code, 2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.pc2")}).exit_code, 2);
   EXPECT_EQ(run_meshseq({"encode", "-i", in, "-o", dir.file("b.msq"), "--bpvf", "1", "--rate-plan", "frame"}).exit_code,

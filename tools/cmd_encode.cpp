@@ -97,8 +97,7 @@ void add_encode(CLI::App& app, Action& action) {
   cmd->add_option("--window", a->options.window,
                   "KLT: frames per window (1..256); 0 = windows of nearly equal length, at most 256 frames")
       ->capture_default_str();
-  cmd->add_option("--gof", a->options.gof,
-                  "Lifting: frames per GOF, a multiple of 2^levels; 0 = the whole sequence")
+  cmd->add_option("--gof", a->options.gof, "Lifting: frames per GOF, a multiple of 2^levels; 0 = the whole sequence")
       ->capture_default_str();
   cmd->add_option("--levels", a->options.levels, "Lifting: temporal lifting levels")->capture_default_str();
   cmd->add_option("--clusters", a->options.clusters,

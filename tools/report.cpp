@@ -9,6 +9,7 @@
 namespace meshseq::cli {
 
 const char* profile_name(Profile p) { return p == Profile::kPaper ? "paper" : "default"; }
+const char* transform_name(TemporalTransform t) { return t == TemporalTransform::kKlt ? "klt" : "lifting"; }
 
 void print_encode_summary(const std::string& output, const EncodeResult& r) {
   const double raw = 12.0 * r.header.vertex_count * r.header.frame_count;
@@ -25,6 +26,8 @@ nlohmann::json bits_json(const PartBits& b) {
   j["compensation"] = b.compensation;
   j["lf"] = b.lf;
   j["model"] = b.model;
+  j["basis"] = b.basis;
+  j["coefficients"] = b.coefficients;
   uint64_t hf = 0;
   for (uint64_t x : b.hf) hf += x;
   j["hf"] = hf;
@@ -47,6 +50,7 @@ nlohmann::json encode_report_json(const EncodeResult& r, const EncodeOptions& o)
   j["encode_seconds"] = r.seconds;
   j["bits"] = bits_json(r.report.parts);
   j["profile"] = profile_name(o.profile);
+  j["transform"] = transform_name(r.header.transform);
   j["gof"] = r.header.gof_size;
   j["levels"] = r.header.levels;
   j["clusters"] = r.header.clusters;
@@ -72,6 +76,7 @@ nlohmann::json msq_report_json(const Header& h, uint64_t bytes, const BitReport&
   j["raw_bytes"] = 12ull * h.vertex_count * h.frame_count;
   j["frame_rate"] = h.frame_rate;
   j["profile"] = profile_name(h.profile);
+  j["transform"] = transform_name(h.transform);
   j["gof"] = h.gof_size;
   j["levels"] = h.levels;
   j["clusters"] = h.clusters;
@@ -85,6 +90,11 @@ nlohmann::json msq_report_json(const Header& h, uint64_t bytes, const BitReport&
     x["bytes"] = g.bytes;
     x["lf_step"] = g.steps.lf;
     x["hf_steps"] = g.steps.hf;
+    if (h.transform == TemporalTransform::kKlt) {
+      x["components"] = g.components;
+      x["basis_bytes"] = g.basis_bytes;
+      x["coefficient_bytes"] = g.coefficient_bytes;
+    }
     gofs.push_back(x);
   }
   j["gofs"] = gofs;
@@ -99,8 +109,12 @@ void print_msq_report(const std::string& path, const Header& h, uint64_t bytes, 
   std::printf("\n  %llu bytes, %.3f bpvf (raw float32: %llu bytes)\n", static_cast<unsigned long long>(bytes),
               8.0 * static_cast<double>(bytes) / vf,
               static_cast<unsigned long long>(12ull * h.vertex_count * h.frame_count));
-  std::printf("  profile %s, GOF %u, %u levels, %s\n", profile_name(h.profile), h.gof_size, h.levels,
-              h.compensation ? fmt::format("compensation with {} clusters", h.clusters).c_str() : "no compensation");
+  if (h.transform == TemporalTransform::kKlt) {
+    std::printf("  profile %s, trajectory KLT in windows of %u frames\n", profile_name(h.profile), h.gof_size);
+  } else {
+    std::printf("  profile %s, lifting, GOF %u, %u levels, %s\n", profile_name(h.profile), h.gof_size, h.levels,
+                h.compensation ? fmt::format("compensation with {} clusters", h.clusters).c_str() : "no compensation");
+  }
   auto line = [&](const char* name, uint64_t bits) {
     std::printf("  %-14s %12llu bits %8.4f bpvf %6.2f %%\n", name, static_cast<unsigned long long>(bits),
                 static_cast<double>(bits) / vf, 100.0 * static_cast<double>(bits) / static_cast<double>(8 * bytes));
@@ -112,7 +126,13 @@ void print_msq_report(const std::string& path, const Header& h, uint64_t bytes, 
   line("compensation", b.compensation);
   line("LF", b.lf);
   for (size_t j = 0; j < b.hf.size(); ++j) line(fmt::format("HF level {}", j + 1).c_str(), b.hf[j]);
+  if (b.basis) line("KLT basis", b.basis);
+  if (b.coefficients) line("coefficients", b.coefficients);
   if (b.model) line("model", b.model);
+  for (size_t g = 0; g < r.gofs.size() && h.transform == TemporalTransform::kKlt; ++g) {
+    std::printf("  window %zu: frames %u..%u, %u components\n", g, r.gofs[g].first_frame,
+                r.gofs[g].first_frame + r.gofs[g].frames - 1, r.gofs[g].components);
+  }
 }
 
 namespace {

@@ -38,5 +38,6 @@ void print_msq_report(const std::string& path, const Header& h, uint64_t bytes, 
 Status write_json_file(const std::string& path, const nlohmann::json& j, bool overwrite);
 
 const char* profile_name(Profile p);
+const char* transform_name(TemporalTransform t);
 
 }  // namespace meshseq::cli

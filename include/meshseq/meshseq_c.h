@@ -76,6 +76,12 @@ typedef enum msq_profile {
   MSQ_PROFILE_PAPER = 1    /* exactly the paper's coder (its bitstream is frozen) */
 } msq_profile;
 
+typedef enum msq_transform {
+  MSQ_TRANSFORM_AUTO = 0,    /* the profile's: KLT for the default profile, lifting for the paper's */
+  MSQ_TRANSFORM_LIFTING = 1, /* the (2,0) lifting over GOFs (format version 2) */
+  MSQ_TRANSFORM_KLT = 2      /* a trajectory KLT per window of frames (format version 3) */
+} msq_transform;
+
 typedef enum msq_rate_plan {
   MSQ_RATE_PLAN_AUTO = 0,     /* SEQUENCE for the default profile, GOF for paper */
   MSQ_RATE_PLAN_SEQUENCE = 1, /* one multiplier planned over the sequence */
@@ -103,8 +109,11 @@ typedef struct msq_encode_options {
   /* Nonzero: send the permutation that restores the input vertex order
    * (default 1); else the decoded vertices come in the coder's order. */
   int keep_vertex_order;
-  int keep_model;   /* nonzero: keep the bit allocation's model in the file */
-  uint32_t threads; /* 0 one per core, n at most n; the output does not depend on it */
+  int keep_model;    /* nonzero: keep the bit allocation's model in the file */
+  uint32_t threads;  /* 0 one per core, n at most n; the output does not depend on it */
+  int32_t transform; /* an msq_transform (default MSQ_TRANSFORM_AUTO); gof, levels, clusters and
+                      * compensation apply to the lifting only */
+  uint32_t window;   /* KLT: frames per window, 1..256; 0: nearly equal windows of at most 256 */
 } msq_encode_options;
 
 void msq_encode_options_init(msq_encode_options* options);

@@ -53,7 +53,8 @@ class Header:
     frame_rate: float  # frames per second, 0 if unknown
     start_time: float
     profile: str  # "default" or "paper"
-    gof_size: int  # frames per GOF; the last GOF may be shorter
+    transform: str  # "klt" (windows of a trajectory KLT) or "lifting" (GOFs)
+    gof_size: int  # frames per GOF or window; the last may be shorter
     gof_count: int
     levels: int
     clusters: int

@@ -13,7 +13,7 @@ from conftest import binary, data_file, wave
 
 def test_round_trip_within_the_target(grid):
     positions, faces = grid
-    data = meshseq.encode(positions, faces, kg=0.5, gof=16)
+    data = meshseq.encode(positions, faces, kg=0.5, transform="lifting", gof=16)
     assert isinstance(data, bytes)
     decoded, decoded_faces = meshseq.decode(data)
     assert decoded.dtype == np.float32 and decoded.shape == positions.shape
@@ -26,7 +26,7 @@ def test_round_trip_within_the_target(grid):
 
 def test_decoder_gof_by_gof_frame_by_frame_and_at_random(grid):
     positions, faces = grid
-    data = meshseq.encode(positions, faces, kg=1.0, gof=8, levels=3)
+    data = meshseq.encode(positions, faces, kg=1.0, gof=8, levels=3, transform="lifting")
     whole, _ = meshseq.decode(data)
     dec = meshseq.Decoder(data, name="grid.msq")
     h = dec.header
@@ -72,7 +72,7 @@ def test_faces_view_is_read_only_and_keeps_the_decoder_alive(grid):
 @pytest.mark.parametrize("buffer", [bytearray, memoryview, lambda b: np.frombuffer(b, np.uint8)])
 def test_any_buffer_decodes_and_is_copied(grid, buffer):
     positions, faces = grid
-    data = meshseq.encode(positions, faces, gof=8, levels=3)
+    data = meshseq.encode(positions, faces, gof=8, levels=3, transform="lifting")
     expected, _ = meshseq.decode(data)
     raw = bytearray(data)
     source = buffer(raw) if buffer is not bytearray else raw
@@ -94,9 +94,9 @@ def test_options_reach_the_file(grid):
     positions, faces = grid
     paper = meshseq.Decoder(meshseq.encode(positions, faces, profile="paper", gof=16, clusters=2)).header
     assert (paper.profile, paper.gof_size, paper.clusters, paper.compensation) == ("paper", 16, 2, True)
-    plain = meshseq.Decoder(meshseq.encode(positions, faces, compensation=False, levels=2, gof=4)).header
+    plain = meshseq.Decoder(meshseq.encode(positions, faces, compensation=False, levels=2, gof=4, transform="lifting")).header
     assert (plain.compensation, plain.levels, plain.gof_size) == (False, 2, 4)
-    whole = meshseq.Decoder(meshseq.encode(positions, faces, gof=0)).header
+    whole = meshseq.Decoder(meshseq.encode(positions, faces, gof=0, transform="lifting")).header
     assert whole.gof_count == 1 and whole.gof_size == 40
     rated = meshseq.encode(positions, faces, bpvf=6.0)
     assert 8 * len(rated) / positions[:, :, 0].size == pytest.approx(6.0, rel=0.1)

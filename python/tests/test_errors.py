@@ -82,7 +82,7 @@ def test_bad_options(grid):
     with raises("rate_plan must be"):
         meshseq.encode(positions, faces, rate_plan="frame")
     with raises("must be a multiple of 2"):
-        meshseq.encode(positions, faces, gof=12)
+        meshseq.encode(positions, faces, gof=12, transform="lifting")
     with raises("gof -8 is out of range"):
         meshseq.encode(positions, faces, gof=-8)
     with raises("clusters 65 is out of range"):
@@ -95,7 +95,7 @@ def test_bad_options(grid):
 
 def test_damaged_bytes(grid):
     positions, faces = grid
-    data = meshseq.encode(positions, faces, gof=8, levels=3, kg=1.0)
+    data = meshseq.encode(positions, faces, gof=8, levels=3, kg=1.0, transform="lifting")
     expected, _ = meshseq.decode(data)
     with raises("empty.msq", code="truncated"):
         meshseq.decode(b"", name="empty.msq")

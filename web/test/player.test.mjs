@@ -218,6 +218,20 @@ test('backwards, a long delta, without loop and the finished event', async (t) =
   await assert.rejects(player.seekFrame(0), /disposed/);
 });
 
+test('a trajectory KLT file (one window): every frame shown equals the native decoder\'s', async (t) => {
+  if (!need(t, 'sample-klt.msq')) return;
+  const native = readPc2(arrayBuffer(path.join(dir, 'sample-klt.native.pc2')));
+  const { player } = await open('sample-klt.msq');
+  const n = 3 * native.vertices;
+  assert.equal(player.frameCount, native.frames);
+  player.interpolation = InterpolateDiscrete;
+  for (let k = 0; k < native.frames; k += 7) {
+    await player.seekFrame(k);
+    assertSameBits(shown(player), native.positions.subarray(k * n, (k + 1) * n), `KLT frame ${k}`);
+  }
+  player.dispose();
+});
+
 test('a damaged GOF: an error event with the decoder\'s message, the seek rejected, other GOFs still play', async (t) => {
   if (!need(t, 'sample.msq')) return;
   const good = new Uint8Array(arrayBuffer(path.join(dir, 'sample.msq')));

@@ -16,7 +16,13 @@ fresh() { [ -f "$1" ] && [ "$1" -nt "$bin" ]; }
 
 if ! fresh "$dir/sample.eval.json"; then
   "$bin" demo -o "$dir/demo" >/dev/null
-  cp "$dir/demo/sample.glb" "$dir/demo/sample.msq" "$dir/"
+  cp "$dir/demo/sample.glb" "$dir/"
+  # The GOF-by-GOF tests (streaming, seeking across GOFs, a damaged GOF)
+  # need GOFs: the lifting's (GOFs of 32). The default transform (one
+  # window of the trajectory KLT) is sample-klt.msq.
+  "$bin" encode -i "$dir/sample.glb" -o "$dir/sample.msq" --transform lifting --kg 0.2 -y >/dev/null
+  "$bin" encode -i "$dir/sample.glb" -o "$dir/sample-klt.msq" --kg 0.2 -y >/dev/null
+  "$bin" decode -i "$dir/sample-klt.msq" -o "$dir/sample-klt.native.pc2" -y >/dev/null
   "$bin" decode -i "$dir/sample.msq" -o "$dir/sample.native.pc2" -y >/dev/null
   "$bin" eval -i "$dir/sample.glb" -t "$dir/sample.msq" --json >"$dir/sample.eval.json"
   # The original in the other formats the viewer reads (reference.test.mjs).
@@ -33,7 +39,7 @@ echo "prepare: sample ready"
 
 if ! fresh "$dir/sample-long.msq"; then
   node "$(dirname "$0")/tile_pc2.mjs" "$dir/sample.pc2" "$dir/sample-long.pc2" 16
-  "$bin" encode -i "$dir/sample-long.pc2" --mesh "$dir/sample-obj/frame_0001.obj" -o "$dir/sample-long.msq" --gof 16 -y >/dev/null
+  "$bin" encode -i "$dir/sample-long.pc2" --mesh "$dir/sample-obj/frame_0001.obj" -o "$dir/sample-long.msq" --transform lifting --gof 16 -y >/dev/null
   rm "$dir/sample-long.pc2"
 fi
 echo "prepare: sample-long ready"

@@ -53,6 +53,20 @@ meshseq::Status to_options(const msq_encode_options& c, meshseq::EncodeOptions* 
   o->keep_vertex_order = c.keep_vertex_order != 0;
   o->keep_model = c.keep_model != 0;
   o->threads = c.threads;
+  switch (c.transform) {
+    case MSQ_TRANSFORM_AUTO:
+      break;
+    case MSQ_TRANSFORM_LIFTING:
+      o->transform = meshseq::TemporalTransform::kLifting;
+      break;
+    case MSQ_TRANSFORM_KLT:
+      o->transform = meshseq::TemporalTransform::kKlt;
+      break;
+    default:
+      return Status(StatusCode::kInvalidArgument,
+                    "transform " + std::to_string(c.transform) + " is not an msq_transform");
+  }
+  o->window = c.window;
   return meshseq::validate(*o);
 }
 
@@ -75,6 +89,8 @@ void msq_encode_options_init(msq_encode_options* options) {
   options->keep_vertex_order = d.keep_vertex_order ? 1 : 0;
   options->keep_model = d.keep_model ? 1 : 0;
   options->threads = d.threads;
+  options->transform = MSQ_TRANSFORM_AUTO;
+  options->window = d.window;
 }
 
 msq_status msq_encode(const msq_sequence_info* info, const float* positions, const uint32_t* faces, uint32_t face_count,

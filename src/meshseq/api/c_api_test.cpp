@@ -50,6 +50,7 @@ msq_encode_options small_gof_options() {
   msq_encode_options_init(&o);
   o.gof = 8;
   o.levels = 3;
+  o.transform = MSQ_TRANSFORM_LIFTING;
   o.target_kg = 0.5;
   o.threads = 1;
   return o;
@@ -97,6 +98,7 @@ TEST(CApi, MatchesTheCppApiBitForBit) {
   EncodeOptions cpp;
   cpp.gof = 8;
   cpp.levels = 3;
+  cpp.transform = TemporalTransform::kLifting;
   cpp.target_kg = 0.5;
   cpp.threads = 1;
   std::vector<uint8_t> cpp_bytes;
@@ -293,7 +295,14 @@ TEST(CApi, InvalidOptions) {
       "cannot be combined");
   try_options([](msq_encode_options& o) { o.target_bpvf = std::nan(""); }, "out of range");
   try_options([](msq_encode_options& o) { o.target_kg = -1; }, "out of range");
-  try_options([](msq_encode_options& o) { o.gof = 12; }, "multiple of 2^levels");
+  try_options(
+      [](msq_encode_options& o) {
+        o.gof = 12;
+        o.transform = MSQ_TRANSFORM_LIFTING;
+      },
+      "multiple of 2^levels");
+  try_options([](msq_encode_options& o) { o.transform = 3; }, "transform 3");
+  try_options([](msq_encode_options& o) { o.window = 300; }, "out of range");
   try_options([](msq_encode_options& o) { o.clusters = 65; }, "out of range");
   try_options([](msq_encode_options& o) { o.levels = 11; }, "out of range");
   try_options([](msq_encode_options& o) { o.quality = 50; }, "out of range");

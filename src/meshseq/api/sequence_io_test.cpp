@@ -66,6 +66,7 @@ TEST(SequenceIo, MsqReadsAsDecoded) {
   TempDir dir;
   EncodeOptions o;
   o.gof = 8;
+  o.transform = TemporalTransform::kLifting;
   o.levels = 3;
   std::vector<float> recon;
   auto encoded = encode_file(s.info, s.positions, s.connectivity.triangles, o, dir.file("w.msq"), false, &recon);

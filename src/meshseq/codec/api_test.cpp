@@ -61,6 +61,7 @@ TEST(PublicApi, DecodesGofByGofFrameByFrameAndAfterSeeksAsTheEncoderReconstructe
     EncodeOptions o;
     o.profile = profile;
     o.gof = 8;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 3;
     o.target_kg = 0.5;
     std::vector<uint8_t> bytes;
@@ -164,6 +165,7 @@ TEST(PublicApi, EncodesAFrameSourceIntoAFileWhoseReportIsTheEncodersReport) {
     EncodeOptions o;
     o.profile = profile;
     o.gof = 16;
+    o.transform = TemporalTransform::kLifting;
     o.target_bpvf = 4.0;
     o.keep_model = true;
     uint32_t last_done = 0, calls = 0;
@@ -271,6 +273,7 @@ TEST(PublicApi, BadFilesAndBadRequestsGiveClearStatuses) {
   EXPECT_EQ(validate(both).message(), s.message());
   EncodeOptions gof;
   gof.gof = 12;
+  gof.transform = TemporalTransform::kLifting;
   EXPECT_EQ(encode_status(gof).code(), StatusCode::kInvalidArgument);
   std::vector<uint8_t> out;
   EXPECT_EQ(encode(r.info, std::span<const float>(r.positions).first(10), r.faces, {}, &out).status().code(),

@@ -46,6 +46,7 @@ TEST(Codec, EncoderReconstructionEqualsDecoderOutputBitForBit) {
         o.profile = p;
         o.clusters = clusters;
         o.gof = 16;
+        o.transform = TemporalTransform::kLifting;
         o.quality = 9;
         cases.push_back({frames, o});
       }
@@ -53,11 +54,13 @@ TEST(Codec, EncoderReconstructionEqualsDecoderOutputBitForBit) {
   }
   EncoderOptions whole;
   whole.gof = 0;
+  whole.transform = TemporalTransform::kLifting;
   cases.push_back({45, whole});
   EncoderOptions nocomp;
   nocomp.compensation = false;
   nocomp.levels = 2;
   nocomp.gof = 8;
+  nocomp.transform = TemporalTransform::kLifting;
   cases.push_back({29, nocomp});
   for (const Case& c : cases) {
     Sequence s = testing::make_wave_sequence(9, 7, c.frames);
@@ -85,6 +88,7 @@ TEST(Codec, RandomAccessEqualsSequentialDecoding) {
   std::vector<uint8_t> bytes;
   EncoderOptions o;
   o.gof = 16;
+  o.transform = TemporalTransform::kLifting;
   ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
   std::vector<float> sequential = decode_all(bytes);
   auto d = Decoder::open(bytes, {}, "x.msq");
@@ -150,6 +154,7 @@ TEST(Codec, DamagedFilesGiveClearErrors) {
   std::vector<uint8_t> bytes;
   EncoderOptions o;
   o.gof = 16;
+  o.transform = TemporalTransform::kLifting;
   ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
   ASSERT_TRUE(open_and_decode(bytes).ok());
   const std::vector<size_t> chunks = chunk_offsets(bytes);
@@ -179,10 +184,11 @@ TEST(Codec, DamagedFilesGiveClearErrors) {
   EXPECT_NE(st.message().find("version " + std::to_string(kFormatVersion + 1)), std::string::npos) << st.message();
   // An older version (format 1 coded the paper profile's coefficients
   // differently) is named as such.
-  v[8] = static_cast<uint8_t>(kFormatVersion - 1);
+  v[8] = static_cast<uint8_t>(kOldestFormatVersion - 1);
   st = open_and_decode(v);
   EXPECT_EQ(st.code(), StatusCode::kUnsupported);
-  EXPECT_NE(st.message().find("version " + std::to_string(kFormatVersion - 1)), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("version " + std::to_string(kOldestFormatVersion - 1)), std::string::npos)
+      << st.message();
   // Wrong magic.
   std::vector<uint8_t> m = bytes;
   m[1] = 'X';
@@ -273,6 +279,7 @@ TEST(Codec, PipelinedDecodingEqualsGofByGofDecoding) {
     std::vector<uint8_t> bytes;
     EncoderOptions o;
     o.gof = 8;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 3;
     o.profile = profile;
     ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
@@ -319,6 +326,7 @@ TEST(Codec, PipelinedDecodingOfTinyGofsIsExactEveryTime) {
     std::vector<uint8_t> bytes;
     EncoderOptions o;
     o.gof = 2;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 1;
     o.profile = profile;
     ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());
@@ -346,6 +354,7 @@ TEST(Codec, CorruptStreamsNameTheirStreamFrameVertexAndAxis) {
     std::vector<uint8_t> bytes;
     EncoderOptions o;
     o.gof = gof;
+    o.transform = TemporalTransform::kLifting;
     o.profile = profile;
     o.quality = 11;
     ASSERT_TRUE(encode_memory(*src, &bytes, o).ok());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "meshseq/codec/encoder_input.h"
 #include "meshseq/codec/format/model_chunk.h"
@@ -73,8 +75,8 @@ FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) 
 // The trajectory KLT's search for the step that meets a target: the misses
 // it stops at (relative), its trials at most, the range of Q = -log2(step /
 // diagonal) it searches, and d ln(bpvf) / dQ for a first step.
-constexpr double kKltKgTolerance = 0.015;
-constexpr double kKltBpvfTolerance = 0.008;
+constexpr double kKltKgTolerance = 0.02;
+constexpr double kKltBpvfTolerance = 0.012;
 constexpr int kKltMaxTrials = 10;
 constexpr double kKltMinQuality = -20.0, kKltMaxQuality = 30.0;
 constexpr double kKltBitsPerQuality = 0.31;
@@ -127,6 +129,7 @@ class SequenceEncoder {
   CodingGraph graph_;
   std::vector<WindowAnalysis> analyses_;
   int64_t window_read_ = -1;  // the window in frames_buffer_
+  double min_step_ = 0.0;     // the finest step the format holds for this sequence
   uint32_t window_trials_ = 0;
 };
 
@@ -301,11 +304,20 @@ Status SequenceEncoder::read_window(uint32_t w) {
 }
 
 Status SequenceEncoder::code_windows() {
+  double max_abs = 0.0, max_energy = 0.0;
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
+    for (float x : frames_buffer_) max_abs = std::max(max_abs, std::abs(static_cast<double>(x)));
     analyses_.push_back(analyse_window(frames_buffer_, h_.gof_frames(w), h_.vertex_count));
+    if (analyses_.back().count > 0) max_energy = std::max(max_energy, analyses_.back().energy[0]);
   }
+  // The finest step whose values stay within the format's ranges: the
+  // coefficients (at most sqrt(3n) max |x|) within 2^25 steps, the basis
+  // entries (at most s_0 / q) within kMaxBasisValue.
+  min_step_ = std::max({max_abs * std::sqrt(3.0 * h_.gof_size) * 0x1p-25,
+                        std::sqrt(max_energy) / static_cast<double>(kMaxBasisValue), 1e-30});
   float step = std::max(h_.bbox_diagonal, 1e-30f) * static_cast<float>(std::exp2(-options_.quality));
+  step = std::max(step, static_cast<float>(min_step_));
   if (options_.target_bpvf || options_.target_kg) {
     MESHSEQ_ASSIGN_OR_RETURN(step, search_window_step());
   }
@@ -362,24 +374,27 @@ StatusOr<float> SequenceEncoder::search_window_step() {
   const double tolerance = kg ? kKltKgTolerance : kKltBpvfTolerance;
   const double diagonal = std::max(h_.bbox_diagonal, 1e-30f);
   const double vertex_frames = static_cast<double>(h_.vertex_count) * h_.frame_count;
+  const double max_quality = std::min(kKltMaxQuality, std::log2(diagonal / min_step_));
   // g(Q): the log of the miss, increasing in Q (finer steps: less error, more bits).
   struct Point {
     double q, g;
   };
   std::vector<Point> points;
   auto trial = [&](double quality) -> Status {
-    MESHSEQ_ASSIGN_OR_RETURN(WindowTrial t, code_all_windows(static_cast<float>(diagonal * std::exp2(-quality)), false));
+    MESHSEQ_ASSIGN_OR_RETURN(WindowTrial t,
+                             code_all_windows(static_cast<float>(diagonal * std::exp2(-quality)), false));
     ++window_trials_;
     const double value = kg ? t.error.kg_error_percent : 8.0 * static_cast<double>(t.bytes) / vertex_frames;
     const double miss = std::log(std::max(value, 1e-12) / target);
     points.push_back({quality, kg ? -miss : miss});
+    if (std::getenv("MESHSEQ_KLT_DEBUG")) std::fprintf(stderr, "trial Q %.3f value %.4f\n", quality, value);
     return {};
   };
   // A first guess from the sequences measured (docs/DECISIONS.md): KG 0.15 %
   // and about 1.6 bpvf near Q = 9.4.
   double quality = kg ? 9.4 - std::log2(target / 0.15) : 9.4 + std::log(target / 1.6) / kKltBitsPerQuality;
   for (int i = 0; i < kKltMaxTrials; ++i) {
-    MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, kKltMinQuality, kKltMaxQuality)));
+    MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, kKltMinQuality, max_quality)));
     if (std::abs(points.back().g) <= std::log1p(tolerance)) break;
     const Point* below = nullptr;
     const Point* above = nullptr;
@@ -388,7 +403,7 @@ StatusOr<float> SequenceEncoder::search_window_step() {
       if (p.g > 0 && (!above || p.q < above->q)) above = &p;
     }
     if (below && above) {
-      const double t = std::clamp(-below->g / (above->g - below->g), 0.1, 0.9);
+      const double t = std::clamp(-below->g / (above->g - below->g), 0.05, 0.95);
       quality = below->q + t * (above->q - below->q);
     } else {
       const Point& last = points.back();
@@ -401,7 +416,7 @@ StatusOr<float> SequenceEncoder::search_window_step() {
       }
       quality = last.q - std::clamp(last.g / slope, -6.0, 6.0);
       if (quality <= kKltMinQuality && last.q <= kKltMinQuality) break;
-      if (quality >= kKltMaxQuality && last.q >= kKltMaxQuality) break;
+      if (quality >= max_quality && last.q >= max_quality) break;
     }
   }
   // The trial nearest the target (bits: the nearest at or under it, if any).
@@ -415,7 +430,7 @@ StatusOr<float> SequenceEncoder::search_window_step() {
       if (p.g <= 0 && (best->g > 0 || p.g > best->g)) best = &p;
     }
   }
-  return static_cast<float>(diagonal * std::exp2(-std::clamp(best->q, kKltMinQuality, kKltMaxQuality)));
+  return static_cast<float>(diagonal * std::exp2(-std::clamp(best->q, kKltMinQuality, max_quality)));
 }
 
 Status SequenceEncoder::finish() {

@@ -113,7 +113,8 @@ double code_alone(const MatrixXd& c, Index k, float q, const CodingGraph& graph,
   f.input = input.data();
   f.step = {q, 1.0f, 1.0f};
   spatial_quantize(std::span<const SpatialFrame>(&f, 1), graph, true);
-  const double bits = 8.0 * static_cast<double>(encode_spatial(std::span<const SpatialFrame>(&f, 1), graph, true).size());
+  const double bits =
+      8.0 * static_cast<double>(encode_spatial(std::span<const SpatialFrame>(&f, 1), graph, true).size());
   dequantized->resize(vertices);
   for (uint32_t v = 0; v < vertices; ++v) (*dequantized)[v] = dequantize(values[3 * size_t{v}], q, kFractionBits);
   return bits;

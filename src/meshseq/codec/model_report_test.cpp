@@ -51,6 +51,7 @@ class SubbandReports : public ::testing::TestWithParam<Mode> {};
 TEST_P(SubbandReports, PredictedAndActualBitsPerSubband) {
   EncoderOptions o;
   o.profile = GetParam().profile;
+  o.transform = TemporalTransform::kLifting;
   if (GetParam().rate) {
     o.target_bpvf = 2.0;
   } else {
@@ -142,6 +143,7 @@ INSTANTIATE_TEST_SUITE_P(Modes, SubbandReports,
 
 TEST(SubbandReports, QualityModeHasStepsButNoModel) {
   EncoderOptions o;
+  o.transform = TemporalTransform::kLifting;
   o.quality = 9;
   std::vector<uint8_t> bytes;
   auto r = encode_sample(o, &bytes);
@@ -165,6 +167,7 @@ TEST(ModelChunk, DecodersSkipIt) {
   for (Profile profile : {Profile::kDefault, Profile::kPaper}) {
     EncoderOptions o;
     o.profile = profile;
+    o.transform = TemporalTransform::kLifting;
     o.target_kg = 0.3;
     std::vector<uint8_t> plain, kept;
     auto a = encode_sample(o, &plain);
@@ -237,6 +240,7 @@ TEST(ModelChunk, CountsInTheRateTarget) {
       o.profile = profile;
       o.target_bpvf = r;
       o.keep_model = true;
+      o.transform = TemporalTransform::kLifting;
       std::vector<uint8_t> bytes;
       auto result = encode_sample(o, &bytes);
       ASSERT_TRUE(result.ok());

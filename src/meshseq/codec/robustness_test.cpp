@@ -76,6 +76,7 @@ TEST(Robustness, SpatialResidualsBeyond2To20RoundTrip) {
   EncoderOptions o;
   o.quality = 14;
   o.gof = 4;
+  o.transform = TemporalTransform::kLifting;
   o.levels = 2;
   const std::vector<float> out = round_trip(s, o);
   // One step of the first frame's diagonal (about 1.4) per level, generously.
@@ -122,6 +123,7 @@ TEST(Robustness, StepsStayWithinTheDecodersRange) {
     o.profile = p;
     o.clusters = 1;
     o.gof = 4;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 2;
     EXPECT_LT(max_error(s, round_trip(s, o)), 1e-4) << "first frame one point, profile " << int(p);
 
@@ -145,6 +147,7 @@ TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
     const Sequence s = scaled(3, 32, 1e5f);
     EncoderOptions o;
     o.gof = 4;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 2;
     o.clusters = 4;
     o.compensation = false;
@@ -156,6 +159,7 @@ TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
     EncoderOptions o;
     o.profile = Profile::kPaper;
     o.gof = 1;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 0;
     o.target_bpvf = 6.4;
     expect_valid_steps(encode_bytes(s, o));
@@ -165,6 +169,7 @@ TEST(Robustness, UnreachableRateTargetsGiveValidSteps) {
     EncoderOptions o;
     o.profile = Profile::kPaper;
     o.gof = 8;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 2;
     o.clusters = 7;
     o.compensation = false;
@@ -189,6 +194,7 @@ TEST(Robustness, FirstFrameOfOnePointWithClustersDecodes) {
     o.profile = p;
     o.clusters = 4;
     o.gof = 4;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 2;
     EXPECT_LT(max_error(s, round_trip(s, o)), 1e-4) << "profile " << int(p);
   }
@@ -217,6 +223,7 @@ TEST(Robustness, DisplacementsStayWithinTheDecodersRange) {
     EncoderOptions o;
     o.profile = p;
     o.gof = 4;
+    o.transform = TemporalTransform::kLifting;
     o.levels = 2;
     o.quality = 12;
     EXPECT_LT(max_error(s, round_trip(s, o)), 0.01) << "profile " << int(p);
@@ -243,6 +250,7 @@ TEST(Robustness, CoordinatesBeyondTheCodecsRangeAreRefused) {
   for (size_t i = 0; i < far.positions.size(); i += 3) far.positions[i] += 0x1p63f;
   EncoderOptions o;
   o.gof = 4;
+  o.transform = TemporalTransform::kLifting;
   o.levels = 2;
   const std::vector<uint8_t> far_bytes = encode_bytes(far, o);
   expect_valid_steps(far_bytes);
@@ -290,6 +298,7 @@ TEST(Robustness, FailedAllocationsAreStatusesNotExceptions) {
   Sequence s = testing::make_wave_sequence(9, 4, 9);
   EncoderOptions o;
   o.gof = 4;
+  o.transform = TemporalTransform::kLifting;
   o.levels = 2;
   const std::vector<uint8_t> bytes = encode_bytes(s, o);
   // Open fails at its first read, and at its third.

@@ -15,8 +15,8 @@ namespace meshseq::codec {
 namespace {
 
 // 2^(i/8), i = 0..7, as float literals: the same float on every platform.
-constexpr std::array<float, 8> kEighthOctaves = {1.0f,         1.09050773f, 1.18920712f, 1.29683955f,
-                                                  1.41421356f, 1.54221083f, 1.68179283f, 1.83400809f};
+constexpr std::array<float, 8> kEighthOctaves = {1.0f,        1.09050773f, 1.18920712f, 1.29683955f,
+                                                 1.41421356f, 1.54221083f, 1.68179283f, 1.83400809f};
 
 constexpr int kBasisContexts = 5;
 int basis_context(int64_t previous_residual) {
@@ -170,8 +170,7 @@ std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint
 }
 
 void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end,
-                       float* out) {
+                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end, float* out) {
   const size_t stride = 3 * size_t{vertices};
   const uint32_t rows = 3 * n;
   for (uint32_t v0 = vertex_begin; v0 < vertex_end; v0 += kTile) {

@@ -41,7 +41,8 @@ namespace meshseq::codec {
 
 // Basis step exponents (steps 2^(e/8)) and quantized basis entries.
 inline constexpr int32_t kMaxBasisExponent = 1000;
-inline constexpr int32_t kMaxBasisValue = int32_t{1} << 24;
+// (Order-2 residuals of such entries stay within int32.)
+inline constexpr int32_t kMaxBasisValue = int32_t{1} << 28;
 
 // 2^(exponent / 8), exactly the same float everywhere (no libm).
 float basis_step(int32_t exponent);
@@ -83,8 +84,7 @@ std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint
 // out (n x 3V, frame-major) = B C, B rows x K (rows = 3n), C K x V. Vertices
 // [vertex_begin, vertex_end) only.
 void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end,
-                       float* out);
+                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end, float* out);
 // All vertices, on up to `threads` threads.
 void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
                        uint32_t components, uint32_t vertices, float* out, unsigned threads);

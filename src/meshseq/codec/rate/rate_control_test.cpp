@@ -34,26 +34,48 @@ double decoded_kg(const std::vector<uint8_t>& bytes) {
   return m->kg_error_percent;
 }
 
-class RateTarget : public ::testing::TestWithParam<Profile> {};
-
-TEST_P(RateTarget, FileSizeLandsWithinThreePercentOfTheTargetRate) {
-  for (double r : {0.5, 1.0, 2.0, 4.0, 8.0}) {
+// The coders: the paper's, the default profile's lifting and its KLT.
+struct Coder {
+  Profile profile;
+  TemporalTransform transform;
+};
+class RateTarget : public ::testing::TestWithParam<Coder> {
+ protected:
+  EncoderOptions options() const {
     EncoderOptions o;
-    o.profile = GetParam();
+    o.profile = GetParam().profile;
+    o.transform = GetParam().transform;
+    return o;
+  }
+  bool klt() const { return GetParam().transform == TemporalTransform::kKlt; }
+  bool paper() const { return GetParam().profile == Profile::kPaper; }
+};
+
+// (The KLT codes this sample at the format's finest step in about 4.5 bpvf:
+// a target above that gives the finest step's file.)
+TEST_P(RateTarget, FileSizeLandsWithinThreePercentOfTheTargetRate) {
+  double finest = 0.0;
+  for (double r : {0.5, 1.0, 2.0, 4.0, 8.0}) {
+    EncoderOptions o = options();
     o.target_bpvf = r;
     std::vector<uint8_t> bytes;
     auto result = encode_sample(o, &bytes);
     ASSERT_TRUE(result.ok()) << result.status().message();
     const double bpvf = 8.0 * bytes.size() / (double(sample().info.vertex_count) * sample().info.frame_count);
-    EXPECT_NEAR(bpvf, r, 0.03 * r) << "target " << r;
+    if (klt() && r == 8.0) {
+      EXPECT_LE(bpvf, r);
+      EXPECT_LE(result->error.kg_error_percent, finest);
+    } else {
+      EXPECT_NEAR(bpvf, r, 0.03 * r) << "target " << r;
+    }
+    finest = result->error.kg_error_percent;
     EXPECT_DOUBLE_EQ(bpvf, result->bpvf);
   }
 }
 
 TEST_P(RateTarget, KgErrorLandsWithinFivePercentOfTheTarget) {
   for (double e : {0.05, 0.1, 0.5, 1.0, 2.0}) {
-    EncoderOptions o;
-    o.profile = GetParam();
+    EncoderOptions o = options();
     o.target_kg = e;
     std::vector<uint8_t> bytes;
     auto result = encode_sample(o, &bytes);
@@ -66,18 +88,16 @@ TEST_P(RateTarget, KgErrorLandsWithinFivePercentOfTheTarget) {
 // with one multiplier over the sequence, the default's with a budget per GOF.
 TEST_P(RateTarget, EitherRatePlanMeetsTheTargets) {
   for (double r : {1.0, 4.0}) {
-    EncoderOptions o;
-    o.profile = GetParam();
-    o.rate_plan = GetParam() == Profile::kPaper ? RatePlan::kSequence : RatePlan::kGof;
+    EncoderOptions o = options();
+    o.rate_plan = paper() ? RatePlan::kSequence : RatePlan::kGof;
     o.target_bpvf = r;
     std::vector<uint8_t> bytes;
     auto result = encode_sample(o, &bytes);
     ASSERT_TRUE(result.ok()) << result.status().message();
     EXPECT_NEAR(result->bpvf, r, 0.03 * r) << "target " << r;
   }
-  EncoderOptions o;
-  o.profile = GetParam();
-  o.rate_plan = GetParam() == Profile::kPaper ? RatePlan::kSequence : RatePlan::kGof;
+  EncoderOptions o = options();
+  o.rate_plan = paper() ? RatePlan::kSequence : RatePlan::kGof;
   o.target_kg = 0.5;
   std::vector<uint8_t> bytes;
   auto result = encode_sample(o, &bytes);
@@ -94,6 +114,7 @@ TEST_P(RateTarget, AnUnreachableLastGofDoesNotSpendWithoutLimit) {
   // plus a little noise), so that its models predict little error where its
   // frame 0 alone brings that of the previous chunk's LF step to 15 frames,
   // and finer steps only code the noise.
+  if (klt()) GTEST_SKIP() << "GOFs of the lifting (the KLT codes this sample as one window)";
   Sequence s = make_sample_animation({32, 48, 79});
   float lo = INFINITY, hi = -INFINITY;
   for (size_t i = 0; i < s.frame(64).size(); i += 3)
@@ -106,8 +127,7 @@ TEST_P(RateTarget, AnUnreachableLastGofDoesNotSpendWithoutLimit) {
     }
   }
   for (double e : {1.0, 2.0}) {
-    EncoderOptions o;
-    o.profile = GetParam();
+    EncoderOptions o = options();
     o.target_kg = e;
     std::vector<uint8_t> bytes;
     auto src = make_memory_source(s);
@@ -124,13 +144,21 @@ TEST_P(RateTarget, AnUnreachableLastGofDoesNotSpendWithoutLimit) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Profiles, RateTarget, ::testing::Values(Profile::kDefault, Profile::kPaper),
-                         [](const auto& p) { return p.param == Profile::kPaper ? "paper" : "default"; });
+INSTANTIATE_TEST_SUITE_P(Coders, RateTarget,
+                         ::testing::Values(Coder{Profile::kDefault, TemporalTransform::kKlt},
+                                           Coder{Profile::kDefault, TemporalTransform::kLifting},
+                                           Coder{Profile::kPaper, TemporalTransform::kLifting}),
+                         [](const auto& p) {
+                           return p.param.profile == Profile::kPaper             ? "paper"
+                                  : p.param.transform == TemporalTransform::kKlt ? "default_klt"
+                                                                                 : "default_lifting";
+                         });
 
 // At the rate the allocation reaches, no single uniform step does better.
 TEST(Allocation, BeatsTheBestUniformStepAtEqualRate) {
   for (double r : {1.0, 3.0}) {
     EncoderOptions o;
+    o.transform = TemporalTransform::kLifting;
     o.target_bpvf = r;
     std::vector<uint8_t> bytes;
     auto allocated = encode_sample(o, &bytes);
@@ -139,6 +167,7 @@ TEST(Allocation, BeatsTheBestUniformStepAtEqualRate) {
     double lo = 0, hi = 24, kg_uniform = 0, bpvf_uniform = 0;
     for (int i = 0; i < 16; ++i) {
       EncoderOptions u;
+      u.transform = TemporalTransform::kLifting;
       u.quality = 0.5 * (lo + hi);
       auto uniform = encode_sample(u, &bytes);
       ASSERT_TRUE(uniform.ok());
