@@ -23,13 +23,18 @@ trap 'rm -rf "$work"' EXIT
 out=$dir
 [ "$mode" = --compare ] && out=$work
 mkdir -p "$out"
+# The lifting's bitstream (format version 2): a binary that has the trajectory
+# KLT (the default profile's default since format version 3) is asked for the
+# lifting, so that its files compare with those of older binaries.
+lifting=""
+"$bin" encode --help 2>/dev/null | grep -q -- --transform && lifting="--transform lifting"
 configs=("default-kg:--kg 0.2" "default-q:--quality 8" "paper-kg:--profile paper --kg 0.2"
          "paper-q:--profile paper --quality 8" "default-bpvf:--bpvf 3 --gof 16")
 for s in "${seqs[@]}"; do
   for c in "${configs[@]}"; do
     name=${c%%:*}
     # shellcheck disable=SC2086
-    "$bin" encode -i "$data/$s/$s.pc2" --mesh "$data/$s/$s.obj" -o "$out/$s-$name.msq" -y ${c#*:} >/dev/null
+    "$bin" encode -i "$data/$s/$s.pc2" --mesh "$data/$s/$s.obj" -o "$out/$s-$name.msq" -y $lifting ${c#*:} >/dev/null
     "$bin" decode -i "$out/$s-$name.msq" -o "$out/$s-$name.pc2" -y >/dev/null
   done
 done

@@ -387,7 +387,6 @@ StatusOr<float> SequenceEncoder::search_window_step() {
     const double value = kg ? t.error.kg_error_percent : 8.0 * static_cast<double>(t.bytes) / vertex_frames;
     const double miss = std::log(std::max(value, 1e-12) / target);
     points.push_back({quality, kg ? -miss : miss});
-    if (std::getenv("MESHSEQ_KLT_DEBUG")) std::fprintf(stderr, "trial Q %.3f value %.4f\n", quality, value);
     return {};
   };
   // A first guess from the sequences measured (docs/DECISIONS.md): KG 0.15 %
