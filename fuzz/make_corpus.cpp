@@ -171,9 +171,16 @@ void msq_seeds() {
   std::vector<Variant> variants;
   auto add = [&](const char* name, Sequence s, auto tweak) {
     codec::EncoderOptions o;
+    o.transform = TemporalTransform::kLifting;  // the KLT's seeds say so
     tweak(o);
     variants.push_back({name, std::move(s), o});
   };
+  add("klt", wave(4, 3, 9), [](codec::EncoderOptions& o) { o.transform = TemporalTransform::kKlt; });
+  add("klt-windows", wave(4, 3, 10), [](codec::EncoderOptions& o) {
+    o.transform = TemporalTransform::kKlt;
+    o.window = 3;
+    o.target_kg = 0.5;
+  });
   add("default", wave(4, 3, 9), [](codec::EncoderOptions& o) {
     o.gof = 4;
     o.levels = 2;
@@ -234,7 +241,8 @@ void msq_seeds() {
   for (const Variant& v : variants) {
     const std::vector<uint8_t> bytes = encode(v.s, v.o);
     put("msq_decoder", v.name, bytes);
-    entropy_seeds(v.name, bytes);
+    // The entropy target decodes lifting GOF payloads only.
+    if (v.o.transform != TemporalTransform::kKlt) entropy_seeds(v.name, bytes);
   }
 }
 
