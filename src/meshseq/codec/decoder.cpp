@@ -194,7 +194,7 @@ StatusOr<BitReport> Decoder::Impl::report_unguarded() const {
   for (uint32_t g = 0; g < gof_count(); ++g) {
     MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, file_.read_gof_chunk(g));
     if (file_.header.transform == Transform::kKlt) {
-      auto w = window_framing(bytes, file_.header, g);
+      auto w = parse_window_chunk(bytes, file_.header, g);
       if (!w.ok()) return std::move(w).take_status().context(file_.gof_context(g));
       r.gofs.push_back(window_report(*w, bytes.size() + kChunkOverhead));
       bits.basis += 8 * r.gofs.back().basis_bytes;

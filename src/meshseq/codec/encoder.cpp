@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "meshseq/codec/encoder_input.h"
 #include "meshseq/codec/format/model_chunk.h"
@@ -44,11 +42,11 @@ uint32_t window_frames(uint32_t frames, uint32_t asked) {
 
 FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) {
   FileHeader h;
+  h.frame_count = info.frame_count;
+  h.vertex_count = info.vertex_count;
+  h.frame_rate = info.frame_rate;
+  h.start_time = info.start_time;
   if (transform_of(options) == TemporalTransform::kKlt) {
-    h.frame_count = info.frame_count;
-    h.vertex_count = info.vertex_count;
-    h.frame_rate = info.frame_rate;
-    h.start_time = info.start_time;
     h.gof_size = window_frames(info.frame_count, options.window);
     h.levels = 0;
     h.clusters = 1;
@@ -58,10 +56,6 @@ FileHeader make_header(const SequenceInfo& info, const EncoderOptions& options) 
     h.transform = Transform::kKlt;
     return h;
   }
-  h.frame_count = info.frame_count;
-  h.vertex_count = info.vertex_count;
-  h.frame_rate = info.frame_rate;
-  h.start_time = info.start_time;
   h.gof_size = options.gof == 0 ? info.frame_count : std::min(options.gof, info.frame_count);
   h.levels = static_cast<uint8_t>(options.levels);
   h.clusters = static_cast<uint8_t>(options.clusters.value_or(options.profile == Profile::kPaper ? 4 : 1));
@@ -340,7 +334,6 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float s
     for (uint32_t t = 0; t < n; ++t) {
       const std::span<const float> rec(coded.recon.data() + t * stride, stride);
       error.add_frame(std::span<const float>(frames_buffer_).subspan(t * stride, stride), rec);
-      if (write) error_->add_frame(std::span<const float>(frames_buffer_).subspan(t * stride, stride), rec);
       if (write && reconstruction_) MESHSEQ_RETURN_IF_ERROR(reconstruction_->write_frame(rec));
     }
     if (!write) continue;
@@ -358,6 +351,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float s
     result_.report.gofs.push_back(std::move(gof));
     if (options_.progress) options_.progress(w * h_.gof_size + n, h_.frame_count);
   }
+  if (write) error_ = error;
   WindowTrial trial;
   trial.bytes = bytes + kChunkOverhead + serialize_index(offsets).size() + kTrailerBytes;
   trial.error = error.result();

@@ -213,10 +213,6 @@ void synthesize_window(std::span<const float> basis, std::span<const float> coef
   run_all(tasks, {}, threads);
 }
 
-StatusOr<WindowChunk> window_framing(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g) {
-  return parse_window_chunk(payload, header, g);
-}
-
 GofReport window_report(const WindowChunk& w, uint64_t chunk_bytes) {
   GofReport r;
   r.first_frame = w.first_frame;

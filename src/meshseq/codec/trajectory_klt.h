@@ -94,9 +94,8 @@ void synthesize_window(std::span<const float> basis, std::span<const float> coef
 Status decode_window(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g, const CodingGraph& graph,
                      unsigned threads, const std::string& context, HugeVector<float>& frames);
 
-// What the report shows of a window (no entropy decoding).
-StatusOr<WindowChunk> window_framing(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g);
-// `chunk_bytes`: the chunk's size, framing included.
+// What the report shows of a window (parse_window_chunk(): no entropy
+// decoding); `chunk_bytes`: the chunk's size, framing included.
 GofReport window_report(const WindowChunk& w, uint64_t chunk_bytes);
 
 }  // namespace meshseq::codec

@@ -118,6 +118,16 @@ Header public_header(const FileHeader& h) {
   return p;
 }
 
+void write_stream(ByteWriter& w, std::span<const uint8_t> s) {
+  w.write_varint(s.size());
+  w.write_bytes(s);
+}
+
+bool read_stream(ByteReader& r, std::span<const uint8_t>* s) {
+  uint64_t n = 0;
+  return r.read_varint(&n) && n <= r.remaining() && r.read_span(static_cast<size_t>(n), s);
+}
+
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload) {
   const size_t start = out.size();
   out.write_le(static_cast<uint8_t>(type));

@@ -89,6 +89,11 @@ std::vector<uint8_t> serialize_header(const FileHeader& h);
 // `version`: the file's format version (version 2 has no transform byte).
 StatusOr<FileHeader> parse_header(std::span<const uint8_t> payload, const DecodeOptions& limits, uint16_t version);
 
+// A chunk's entropy-coded stream inside its payload: varint length, bytes.
+// read_stream() checks the length against what remains (false if not).
+void write_stream(ByteWriter& w, std::span<const uint8_t> stream);
+bool read_stream(ByteReader& r, std::span<const uint8_t>* stream);
+
 // Appends a framed chunk to `out`.
 void append_chunk(ByteWriter& out, ChunkType type, std::span<const uint8_t> payload);
 // The chunk `payload` framed as `type`.

@@ -8,16 +8,6 @@
 namespace meshseq::codec {
 namespace {
 
-void write_stream(ByteWriter& w, std::span<const uint8_t> s) {
-  w.write_varint(s.size());
-  w.write_bytes(s);
-}
-
-bool read_stream(ByteReader& r, std::span<const uint8_t>* s) {
-  uint64_t n = 0;
-  return r.read_varint(&n) && n <= r.remaining() && r.read_span(static_cast<size_t>(n), s);
-}
-
 bool valid_step(float s) { return std::isfinite(s) && s > 0.0f && s <= kMaxStep; }
 
 // The fields before the streams; `levels` HF steps.

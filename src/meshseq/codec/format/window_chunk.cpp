@@ -6,20 +6,6 @@
 #include "meshseq/core/byte_io.h"
 
 namespace meshseq::codec {
-namespace {
-
-void write_stream(ByteWriter& w, std::span<const uint8_t> s) {
-  w.write_varint(s.size());
-  w.write_bytes(s);
-}
-
-bool read_stream(ByteReader& r, std::span<const uint8_t>* s) {
-  uint64_t n = 0;
-  return r.read_varint(&n) && n <= r.remaining() && r.read_span(static_cast<size_t>(n), s);
-}
-
-}  // namespace
-
 std::vector<uint8_t> serialize_window_chunk(const WindowChunk& c) {
   ByteWriter w;
   w.write_varint(c.index);
