@@ -43,7 +43,9 @@ MESHSEQ_CONFIGS = [
     ("meshseq-paper-gof32-nocomp", "meshseq paper, GOF 32, no compensation",
      ["--profile", "paper", "--gof", "32", "--no-compensation"]),
     ("meshseq-paper-whole-n4", "meshseq paper, whole sequence, N=4", ["--profile", "paper", "--gof", "0", "--clusters", "4"]),
-    ("meshseq-default", "meshseq default (best settings)", ["--profile", "default"]),
+    ("meshseq-default", "meshseq default (trajectory KLT)", ["--profile", "default"]),
+    ("meshseq-default-lifting", "meshseq default, lifting (the 2ac5efe bitstream)",
+     ["--profile", "default", "--transform", "lifting"]),
 ]
 OTHER_CODERS = [
     ("meshseq-gltf-basis", "meshseq glTF basis"),
@@ -419,7 +421,7 @@ def plot(summary, out_dir, work):
         # One fixed colour and point type per coder (gnuplot's cycle repeats after 8).
         colours = {"meshseq-paper-gof32-n4": "#9400d3", "meshseq-paper-gof32-n1": "#009e73",
                    "meshseq-paper-gof32-nocomp": "#56b4e9", "meshseq-paper-whole-n4": "#e69f00",
-                   "meshseq-default": "#d4c800", "tg": "#0072b2", "pca": "#e51e10", "draco": "#000000",
+                   "meshseq-default": "#d4c800", "meshseq-default-lifting": "#808000", "tg": "#0072b2", "pca": "#e51e10", "draco": "#000000",
                    "gltfpack": "#a0522d", GLTF_BASIS: "#ff1493"}
         styles = {coder: "lc rgb '{}' pt {} lw {}".format(colour, i + 1, 3 if coder == "meshseq-default" else 1.5)
                   for i, (coder, colour) in enumerate(colours.items())}
@@ -534,6 +536,38 @@ def git_head():
     return r.stdout.strip() or "unknown"
 
 
+def klt_against_lifting(summary):
+    """The trajectory KLT (the default profile) against the default profile's lifting (the
+    bitstream of commit 2ac5efe) at KG 0.1, 0.15, 0.5 %, and against Draco per frame at 0.15 %."""
+    klt, lifting, draco = "meshseq-default", "meshseq-default-lifting", "draco"
+    targets = (0.1, 0.15, 0.5)
+    L = ["| sequence | KLT bpvf @ 0.1 / 0.15 / 0.5 % | lifting bpvf @ 0.1 / 0.15 / 0.5 % | lifting / KLT "
+         "| Draco / KLT @ 0.15 % |", "| --- | --- | --- | --- | ---: |"]
+    ratios, draco_ratios = [], []
+    for name, s in summary.items():
+        c = s["coders"]
+        if klt not in c or lifting not in c:
+            continue
+        k = [bpvf_at(c[klt]["curve"], t) for t in targets]
+        li = [bpvf_at(c[lifting]["curve"], t) for t in targets]
+        r = [x / y if x is not None and y else None for x, y in zip(li, k)]
+        ratios += [x for x in r if x is not None]
+        d15 = bpvf_at(c[draco]["curve"], 0.15) if draco in c else None
+        dr = d15 / k[1] if d15 and k[1] else None
+        if dr is not None:
+            draco_ratios.append(dr)
+        L.append("| {} | {} | {} | {} | {} |".format(
+            name, " / ".join(fmt(x, 3) for x in k), " / ".join(fmt(x, 3) for x in li),
+            " / ".join(fmt(x) + "x" if x else "n/a" for x in r), fmt(dr) + "x" if dr else "n/a"))
+    L.append("")
+    if ratios:
+        L.append("Average: the lifting needs {:.2f}x the bits of the KLT over every sequence and error (least "
+                 "{:.2f}x; targets 1.5x and 1.15x); Draco per frame needs {}x at KG 0.15 % (target 7x).".format(
+                     statistics.mean(ratios), min(ratios),
+                     fmt(statistics.mean(draco_ratios)) if draco_ratios else "n/a"))
+    return L
+
+
 def beyond_paper(summary):
     """Issue 8's targets: the default profile against --profile paper (GOF 32, N=4) at KG 0.1,
     0.2, 0.5 % and against Draco per frame at KG 0.15 %, per sequence and on average."""
@@ -644,6 +678,7 @@ def markdown(summary, pngs, md_path, csv_path, meta):
         L.append("")
     L += ["### The paper's claims on chicken (figures 4-6)", ""] + claims(summary) + [""]
     L += ["### The default profile against the paper's coder and Draco", ""] + beyond_paper(summary) + [""]
+    L += ["### The trajectory KLT against the lifting", ""] + klt_against_lifting(summary) + [""]
     if any(GLTF_BASIS in s["coders"] for s in summary.values()):
         L += ["### The glTF basis against gltfpack and the .msq default profile", ""]
         L += gltf_basis_comparison(summary) + [""]

@@ -15,7 +15,7 @@ MESHSEQ_BUILD_DIR=$build "$src/scripts/rd_benchmark.sh" --no-build --quick --str
 csv=$tmp/out/rd_points.csv
 fail() { echo "rd_smoke_test: $*" >&2; exit 1; }
 [ -s "$csv" ] || fail "no CSV"
-coders="meshseq-paper-gof32-n4 meshseq-paper-gof32-n1 meshseq-paper-gof32-nocomp meshseq-paper-whole-n4 meshseq-default meshseq-gltf-basis tg pca draco xz zstd"
+coders="meshseq-paper-gof32-n4 meshseq-paper-gof32-n1 meshseq-paper-gof32-nocomp meshseq-paper-whole-n4 meshseq-default meshseq-default-lifting meshseq-gltf-basis tg pca draco xz zstd"
 if command -v node >/dev/null && command -v npm >/dev/null; then
   coders="$coders gltfpack"
 else
