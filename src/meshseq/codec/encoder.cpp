@@ -298,18 +298,16 @@ Status SequenceEncoder::read_window(uint32_t w) {
 }
 
 Status SequenceEncoder::code_windows() {
-  double max_abs = 0.0, max_energy = 0.0;
+  double max_abs = 0.0;
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
     for (float x : frames_buffer_) max_abs = std::max(max_abs, std::abs(static_cast<double>(x)));
     analyses_.push_back(analyse_window(frames_buffer_, h_.gof_frames(w), h_.vertex_count));
-    if (analyses_.back().count > 0) max_energy = std::max(max_energy, analyses_.back().energy[0]);
   }
   // The finest step whose values stay within the format's ranges: the
-  // coefficients (at most sqrt(3n) max |x|) within 2^25 steps, the basis
-  // entries (at most s_0 / q) within kMaxBasisValue.
-  min_step_ = std::max({max_abs * std::sqrt(3.0 * h_.gof_size) * 0x1p-25,
-                        std::sqrt(max_energy) / static_cast<double>(kMaxBasisValue), 1e-30});
+  // coefficients (at most sqrt(3n) max |x|) within 2^25 steps (the basis's
+  // steps are bounded on their own: klt_encoder.cpp).
+  min_step_ = std::max(max_abs * std::sqrt(3.0 * h_.gof_size) * 0x1p-25, 1e-30);
   float step = std::max(h_.bbox_diagonal, 1e-30f) * static_cast<float>(std::exp2(-options_.quality));
   step = std::max(step, static_cast<float>(min_step_));
   if (options_.target_bpvf || options_.target_kg) {

@@ -20,6 +20,9 @@ constexpr double kPrefilter = 0.2;
 // Bits a component costs besides its streams (its share of the side
 // information).
 constexpr double kComponentSideBits = 16.0;
+// 2^(e / 8) = 1 / kMaxBasisValue.
+constexpr int32_t kMinBasisStepExponent = -8 * 28;
+static_assert(kMaxBasisValue == int32_t{1} << 28);
 
 // Y (3n x V): Y(a n + t, v) = frame t, vertex v, axis a.
 MatrixXd trajectories(std::span<const float> frames, uint32_t n, uint32_t vertices) {
@@ -48,8 +51,10 @@ Quantized quantize_basis(const WindowAnalysis& a, uint32_t count, double q) {
   out.b.resize(rows, count);
   for (uint32_t k = 0; k < count; ++k) {
     const double s = std::sqrt(a.energy[k]);
+    // The step q / s_k, but no finer than 2^-28 (entries of a unit vector
+    // then stay within kMaxBasisValue; finer is below float precision).
     const int32_t e = static_cast<int32_t>(
-        std::clamp(std::round(8.0 * std::log2(q / s)), double{-kMaxBasisExponent}, double{kMaxBasisExponent}));
+        std::clamp(std::round(8.0 * std::log2(q / s)), double{kMinBasisStepExponent}, double{kMaxBasisExponent}));
     const float step = basis_step(e);
     out.basis.exponents.push_back(e);
     int32_t* v = out.basis.values.data() + size_t{k} * rows;
