@@ -7,7 +7,7 @@
 #
 # Sections, in this order (NAME: command; about how long on 2 cores):
 #   codec         bench/codec_bench.sh --runs N (timing; 2 min)
-#   memory        peak RSS of chicken's 400 frames against its first 100 (1 min)
+#   memory        peak RSS of chicken's 400 frames against its first 200 (1 min)
 #   wasm          web/bench/run.sh 9 and the native decoder on one core (timing; 2 min)
 #   connectivity  build/bench/bench_connectivity --table-only (timing; 1 min)
 #   rate          bench/rate_control.sh sweep (15 min)
@@ -78,16 +78,17 @@ fi
 
 if wanted memory; then
   work=$(mktemp -d)
-  # The first 100 frames of chicken.pc2: its 32-byte header with the frame
-  # count (bytes 28-31; the vertex count is at 16) rewritten, then 100 frames.
-  python3 - "$data/chicken/chicken.pc2" "$work/chicken100.pc2" <<'EOF'
+  # The first 200 frames of chicken.pc2 (the default profile's KLT codes both
+  # lengths in windows of 200 frames; its memory grows with the window): its 32-byte header with the frame
+  # count (bytes 28-31; the vertex count is at 16) rewritten, then 200 frames.
+  python3 - "$data/chicken/chicken.pc2" "$work/chicken200.pc2" <<'EOF'
 import struct, sys
 src, dst = sys.argv[1], sys.argv[2]
 with open(src, "rb") as f:
     head = bytearray(f.read(32))
     vertices = struct.unpack_from("<i", head, 16)[0]
-    struct.pack_into("<i", head, 28, 100)
-    body = f.read(100 * vertices * 12)
+    struct.pack_into("<i", head, 28, 200)
+    body = f.read(200 * vertices * 12)
 with open(dst, "wb") as f:
     f.write(head + body)
 EOF
@@ -99,27 +100,28 @@ EOF
   rows=""
   declare -a enc dec
   for p in default paper; do
-    for n in 400 100; do
+    for n in 400 200; do
       pc2=$data/chicken/chicken.pc2
-      [ "$n" = 100 ] && pc2=$work/chicken100.pc2
+      [ "$n" = 200 ] && pc2=$work/chicken200.pc2
       enc[n]=$(peak "$build/tools/meshseq" encode -i "$pc2" --mesh "$data/chicken/chicken.obj" -o "$work/c$n.msq" \
         -y --kg 0.2 --profile "$p")
       rm -f "$work/c$n.pc2"
       dec[n]=$(peak "$build/tools/meshseq" decode -i "$work/c$n.msq" -o "$work/c$n.pc2")
     done
-    rows+=$(awk -v p="$p" -v a="${enc[400]}" -v b="${enc[100]}" -v c="${dec[400]}" -v d="${dec[100]}" 'BEGIN {
+    rows+=$(awk -v p="$p" -v a="${enc[400]}" -v b="${enc[200]}" -v c="${dec[400]}" -v d="${dec[200]}" 'BEGIN {
       printf "| encode, %s profile | %d KB | %d KB | %.3f |\n| decode, %s profile | %d KB | %d KB | %.3f |\n",
         p, a, b, a / b, p, c, d, c / d }')$'\n'
   done
   rm -rf "$work"
   section memory <<EOF
 Command (in bench/regenerate.sh): \`/usr/bin/time -f %M meshseq encode -i chicken.pc2 --mesh chicken.obj -o c.msq
---kg 0.2 --profile P\`, then \`meshseq decode -i c.msq -o c.pc2\`; the 100-frame input is the first 100
-frames of chicken.pc2 (its header's frame count rewritten). GOF 32.
+--kg 0.2 --profile P\`, then \`meshseq decode -i c.msq -o c.pc2\`; the 200-frame input is the first 200
+frames of chicken.pc2 (its header's frame count rewritten). Paper profile: GOFs of 32 frames; default
+profile (trajectory KLT): windows of 200 frames at both lengths.
 
 $(run_line)
 
-| | 400 frames | 100 frames | ratio |
+| | 400 frames | 200 frames | ratio |
 | --- | ---: | ---: | ---: |
 $rows
 EOF

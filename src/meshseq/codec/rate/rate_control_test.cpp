@@ -51,8 +51,8 @@ class RateTarget : public ::testing::TestWithParam<Coder> {
   bool paper() const { return GetParam().profile == Profile::kPaper; }
 };
 
-// (The KLT codes this sample at the format's finest step in about 4.5 bpvf:
-// a target above that gives the finest step's file.)
+// (A rate above what the KLT spends at the format's finest step gives that
+// step's file: at most the target, with less error than the rate before.)
 TEST_P(RateTarget, FileSizeLandsWithinThreePercentOfTheTargetRate) {
   double finest = 0.0;
   for (double r : {0.5, 1.0, 2.0, 4.0, 8.0}) {
