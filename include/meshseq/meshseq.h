@@ -156,10 +156,11 @@ class FrameSource {
   virtual const Connectivity* connectivity() const = 0;
   // Fills `xyz` (3 x vertex_count floats) with frame `index` < frame_count.
   virtual Status read_frame(uint32_t index, std::span<float> xyz) = 0;
-  // For sources that make frames in blocks (a Decoder: a GOF at a time): the
-  // frames of the block holding frame `index`, back to back, from frame
-  // *first on, valid until the next call on the source. Other sources keep
-  // this default, an empty span (callers then use read_frame()).
+  // For sources that make frames in blocks (a Decoder: a GOF at a time, or
+  // for a trajectory-KLT file a few frames of a window): the frames of the
+  // block holding frame `index`, back to back, from frame *first on, valid
+  // until the next call on the source. Other sources keep this default, an
+  // empty span (callers then use read_frame()).
   virtual StatusOr<std::span<const float>> read_block(uint32_t /*index*/, uint32_t* /*first*/) {
     return std::span<const float>();
   }

@@ -11,6 +11,7 @@ target_sources(meshseq_dec PRIVATE
   format/model_chunk.cpp
   format/window_chunk.cpp
   trajectory_klt.cpp
+  window_decoder.cpp
   quantization.cpp
   gof_coder.cpp
   reconstruction.cpp

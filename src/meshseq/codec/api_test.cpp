@@ -121,6 +121,74 @@ TEST(PublicApi, DecodesGofByGofFrameByFrameAndAfterSeeksAsTheEncoderReconstructe
   }
 }
 
+// A KLT file is read in blocks of a few frames of a window (made on demand,
+// the next one ahead): block by block in order, frame by frame after seeks,
+// window by window and mixed, each bit for bit the encoder's reconstruction,
+// on one thread and on several. The mesh is large enough that a window
+// holds several blocks.
+TEST(PublicApi, KltFileDecodesInBlocksAsTheEncoderReconstructed) {
+  const Ripple r = make_ripple(160, 140, 45);
+  EncodeOptions o;
+  o.transform = TemporalTransform::kKlt;
+  o.window = 20;
+  o.target_kg = 0.5;
+  std::vector<uint8_t> bytes;
+  std::vector<float> recon;
+  auto result = encode(r.info, r.positions, r.faces, o, &bytes, &recon);
+  ASSERT_TRUE(result.ok()) << result.status().message();
+  const size_t stride = r.info.floats_per_frame();
+  auto recon_frames = [&](uint32_t first, uint32_t count) {
+    return std::span<const float>(recon).subspan(first * stride, count * stride);
+  };
+  for (uint32_t threads : {1u, 2u, 3u}) {
+    DecodeOptions d;
+    d.threads = threads;
+    auto decoder = Decoder::open(bytes, d, "ripple.msq");
+    ASSERT_TRUE(decoder.ok()) << decoder.status().message();
+    ASSERT_EQ(decoder->header().transform, TemporalTransform::kKlt);
+    ASSERT_EQ(decoder->header().gof_count, 3u);
+    // Blocks in order: consecutive, within a window, several per window.
+    uint32_t blocks = 0;
+    for (uint32_t k = 0; k < 45;) {
+      uint32_t first = 0;
+      auto block = decoder->read_block(k, &first);
+      ASSERT_TRUE(block.ok()) << block.status().message();
+      ASSERT_EQ(first, k);
+      const uint32_t count = static_cast<uint32_t>(block->size() / stride);
+      ASSERT_GT(count, 0u);
+      ASSERT_LE(count, 20u - k % 20);
+      ASSERT_TRUE(same_bits(*block, recon_frames(k, count))) << k;
+      k += count;
+      ++blocks;
+    }
+    EXPECT_GT(blocks, 3u);
+    // A block asked for by a frame inside it, then windows whole, mixed with blocks.
+    uint32_t first = 0;
+    auto block = decoder->read_block(33, &first);
+    ASSERT_TRUE(block.ok());
+    EXPECT_LE(first, 33u);
+    EXPECT_GE(first, 20u);
+    EXPECT_TRUE(same_bits(*block, recon_frames(first, static_cast<uint32_t>(block->size() / stride))));
+    for (uint32_t g : {2u, 0u, 1u}) {
+      auto frames = decoder->decode_gof(g);
+      ASSERT_TRUE(frames.ok()) << frames.status().message();
+      ASSERT_TRUE(same_bits(*frames, recon_frames(20 * g, std::min(20u, 45 - 20 * g)))) << g;
+      block = decoder->read_block(44 - 7 * g, &first);
+      ASSERT_TRUE(block.ok());
+      EXPECT_TRUE(same_bits(*block, recon_frames(first, static_cast<uint32_t>(block->size() / stride))));
+    }
+    // Frame by frame after seeks.
+    std::vector<uint32_t> seeks(45);
+    for (uint32_t k = 0; k < 45; ++k) seeks[k] = k;
+    std::shuffle(seeks.begin(), seeks.end(), std::mt19937(threads));
+    std::vector<float> frame(stride);
+    for (uint32_t k : seeks) {
+      ASSERT_TRUE(decoder->read_frame(k, frame).ok());
+      ASSERT_TRUE(same_bits(frame, recon_frames(k, 1))) << k;
+    }
+  }
+}
+
 // A source of frames made on request (no sequence in memory), encoded into
 // a file; the report of the encode is the decoder's report of the file.
 class RippleSource final : public FrameSource {

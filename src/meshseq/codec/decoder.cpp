@@ -12,7 +12,10 @@ namespace meshseq {
 
 using namespace codec;
 
-Decoder::Impl::~Impl() { pipeline_.reset(); }
+Decoder::Impl::~Impl() {
+  pipeline_.reset();
+  windows_.reset();
+}
 
 StatusOr<std::unique_ptr<Decoder::Impl>> Decoder::Impl::open(std::unique_ptr<ByteSource> source,
                                                              const DecodeOptions& limits) {
@@ -104,14 +107,19 @@ Status Decoder::Impl::prepare_first_frame(uint32_t g) {
   return {};
 }
 
-StatusOr<std::span<const float>> Decoder::Impl::decode_gof(uint32_t g) {
-  auto frames = no_throw(source_->name(), [&] { return decode_gof_unguarded(g); });
-  if (!frames.ok() && frames.status().code() == StatusCode::kOutOfMemory) {
+template <typename T>
+T Decoder::Impl::forget_after_out_of_memory(T result) {
+  if (!result.ok() && result.status().code() == StatusCode::kOutOfMemory) {
     // Nothing decoded so far is trusted after an allocation failed midway.
     if (pipeline_) pipeline_->cancel();
+    windows_.reset();
     current_ = labels_for_ = first_frame_for_ = -1;
   }
-  return frames;
+  return result;
+}
+
+StatusOr<std::span<const float>> Decoder::Impl::decode_gof(uint32_t g) {
+  return forget_after_out_of_memory(no_throw(source_->name(), [&] { return decode_gof_unguarded(g); }));
 }
 
 Status Decoder::Impl::prepare(uint32_t g) {
@@ -129,9 +137,8 @@ StatusOr<std::span<const float>> Decoder::Impl::decode_gof_unguarded(uint32_t g)
   if (file_.header.transform == Transform::kKlt) {
     if (current_ != int64_t{g}) {
       current_ = -1;
-      MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, file_.read_gof_chunk(g));
-      MESHSEQ_RETURN_IF_ERROR(
-          decode_window(bytes, file_.header, g, file_.graph, limits_.threads, file_.gof_context(g), frames_));
+      if (!windows_) windows_ = std::make_unique<WindowDecoder>(file_, limits_.threads);
+      MESHSEQ_RETURN_IF_ERROR(windows_->decode_window(g, frames_));
       current_ = g;
     }
     return std::span<const float>(frames_).first(size_t{file_.header.gof_frames(g)} * stride);
@@ -164,17 +171,23 @@ Status Decoder::Impl::read_frame(uint32_t index, std::span<float> xyz) {
   if (index >= info_.frame_count || xyz.size() != info_.floats_per_frame()) {
     return InvalidArgument("{}: frame {} of {} requested", source_->name(), index, info_.frame_count);
   }
-  const uint32_t g = index / file_.header.gof_size;
-  MESHSEQ_ASSIGN_OR_RETURN(std::span<const float> frames, decode_gof(g));
+  uint32_t first = 0;
+  MESHSEQ_ASSIGN_OR_RETURN(std::span<const float> frames, read_block(index, &first));
   const size_t stride = info_.floats_per_frame();
-  const size_t local = index - g * file_.header.gof_size;
-  std::copy_n(frames.begin() + static_cast<std::ptrdiff_t>(local * stride), stride, xyz.begin());
+  std::copy_n(frames.begin() + static_cast<std::ptrdiff_t>((index - first) * stride), stride, xyz.begin());
   return {};
 }
 
 StatusOr<std::span<const float>> Decoder::Impl::read_block(uint32_t index, uint32_t* first) {
   if (index >= info_.frame_count) {
     return InvalidArgument("{}: frame {} of {} requested", source_->name(), index, info_.frame_count);
+  }
+  if (file_.header.transform == Transform::kKlt) {
+    // Blocks of a few frames of a window, made on demand (window_decoder.h).
+    return forget_after_out_of_memory(no_throw(source_->name(), [&]() -> StatusOr<std::span<const float>> {
+      if (!windows_) windows_ = std::make_unique<WindowDecoder>(file_, limits_.threads);
+      return windows_->read_block(index, first);
+    }));
   }
   const uint32_t g = index / file_.header.gof_size;
   *first = g * file_.header.gof_size;

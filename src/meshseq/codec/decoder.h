@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "meshseq/codec/decode_pipeline.h"
+#include "meshseq/codec/window_decoder.h"
 #include "meshseq/meshseq.h"
 
 namespace meshseq {
@@ -55,6 +56,9 @@ struct Decoder::Impl {
   static StatusOr<std::unique_ptr<Impl>> open_unguarded(std::unique_ptr<ByteSource> source,
                                                         const DecodeOptions& options);
   StatusOr<std::span<const float>> decode_gof_unguarded(uint32_t g);
+  // A decode that ran out of memory midway leaves nothing decoded trusted.
+  template <typename T>
+  T forget_after_out_of_memory(T result);
   StatusOr<BitReport> report_unguarded() const;
   // What GOF g depends on, decoded from the chunks before it.
   Status prepare(uint32_t g);
@@ -79,7 +83,8 @@ struct Decoder::Impl {
   int64_t first_frame_for_ = -1;
 
   bool pipeline_tried_ = false;
-  std::unique_ptr<codec::DecodePipeline> pipeline_;  // last: stopped before the rest goes
+  std::unique_ptr<codec::DecodePipeline> pipeline_;  // lifting files; stopped before the rest goes
+  std::unique_ptr<codec::WindowDecoder> windows_;    // KLT files; the same
 };
 
 }  // namespace meshseq

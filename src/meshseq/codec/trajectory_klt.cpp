@@ -4,10 +4,12 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 
 #include "meshseq/codec/quantization.h"
 #include "meshseq/core/parallel.h"
+#include "meshseq/core/target_clones.h"
 #include "meshseq/entropy/integer_coder.h"
 #include "meshseq/entropy/range_coder.h"
 
@@ -38,10 +40,6 @@ struct BasisModels {
   entropy::TreeModel<2> order;
   std::array<entropy::SIntModel, kBasisContexts> residual;
 };
-
-// Vertices per tile of the synthesis: the tile's accumulators stay in
-// registers while the basis row runs over the components.
-constexpr uint32_t kTile = 32;
 
 }  // namespace
 
@@ -142,7 +140,7 @@ bool decode_basis(std::span<const uint8_t> bytes, QuantizedBasis* b, StreamFault
 
 uint32_t first_stream_frames(uint32_t frames) { return (frames + 1) / 2; }
 
-std::vector<SpatialFrame> coefficient_spatial_frames(std::vector<int32_t>& values, std::vector<Predictors>& predictors,
+std::vector<SpatialFrame> coefficient_spatial_frames(std::span<int32_t> values, std::vector<Predictors>& predictors,
                                                      uint32_t first, uint32_t last, uint32_t vertices,
                                                      const float* input, float step) {
   const size_t stride = 3 * size_t{vertices};
@@ -169,42 +167,88 @@ std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint
   return c;
 }
 
-void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end, float* out) {
-  const size_t stride = 3 * size_t{vertices};
-  const uint32_t rows = 3 * n;
-  for (uint32_t v0 = vertex_begin; v0 < vertex_end; v0 += kTile) {
-    const uint32_t width = std::min(kTile, vertex_end - v0);
-    for (uint32_t r = 0; r < rows; ++r) {
-      float acc[kTile] = {};
-      const float* b = basis.data() + size_t{r} * components;
-      const float* c = coefficients.data() + v0;
-      if (width == kTile) {
-        for (uint32_t k = 0; k < components; ++k, c += vertices) {
-          const float bk = b[k];
-          for (uint32_t j = 0; j < kTile; ++j) acc[j] += bk * c[j];
-        }
-      } else {
-        for (uint32_t k = 0; k < components; ++k, c += vertices) {
-          const float bk = b[k];
-          for (uint32_t j = 0; j < width; ++j) acc[j] += bk * c[j];
-        }
+namespace {
+
+// Eight floats: one AVX register, two SSE or WASM SIMD ones, or eight
+// scalars; each lane is computed as the scalar code would.
+typedef float Float8 __attribute__((vector_size(32)));
+[[gnu::always_inline]] inline void load8(Float8* v, const float* p) { std::memcpy(v, p, sizeof *v); }
+
+// Frame t's x, y and z of the `width` (at most kSynthesisTile) vertices from
+// c on (rows `stride` apart): x = sum over k of bx[k] c[k], in the order of
+// k, from 0.
+// Inlined into each clone of synthesize_frames(), so compiled for its target.
+[[gnu::always_inline]] inline void synthesize_tile(const float* bx, const float* by, const float* bz, const float* c,
+                                                   size_t stride, uint32_t components, uint32_t width, float* o) {
+  static_assert(kSynthesisTile == 16);
+  float ax[16], ay[16], az[16];
+  if (width == 16) {
+    Float8 x0 = {}, x1 = {}, y0 = {}, y1 = {}, z0 = {}, z1 = {};
+    for (uint32_t k = 0; k < components; ++k, c += stride) {
+      Float8 c0, c1;
+      load8(&c0, c), load8(&c1, c + 8);
+      x0 += bx[k] * c0;
+      x1 += bx[k] * c1;
+      y0 += by[k] * c0;
+      y1 += by[k] * c1;
+      z0 += bz[k] * c0;
+      z1 += bz[k] * c1;
+    }
+    std::memcpy(ax, &x0, 32), std::memcpy(ax + 8, &x1, 32);
+    std::memcpy(ay, &y0, 32), std::memcpy(ay + 8, &y1, 32);
+    std::memcpy(az, &z0, 32), std::memcpy(az + 8, &z1, 32);
+  } else {
+    std::fill_n(ax, 16, 0.0f), std::fill_n(ay, 16, 0.0f), std::fill_n(az, 16, 0.0f);
+    for (uint32_t k = 0; k < components; ++k, c += stride) {
+      for (uint32_t j = 0; j < width; ++j) {
+        ax[j] += bx[k] * c[j];
+        ay[j] += by[k] * c[j];
+        az[j] += bz[k] * c[j];
       }
-      float* o = out + size_t{r % n} * stride + 3 * size_t{v0} + r / n;
-      for (uint32_t j = 0; j < width; ++j) o[3 * size_t{j}] = acc[j];
+    }
+  }
+  for (uint32_t j = 0; j < width; ++j) {
+    o[3 * j] = ax[j];
+    o[3 * j + 1] = ay[j];
+    o[3 * j + 2] = az[j];
+  }
+}
+
+}  // namespace
+
+// Cloned for AVX2: the same multiplications and additions in the same order
+// (no contraction into fused multiply-adds: -ffp-contract=off), so every
+// clone and the WASM build compute the same floats.
+MESHSEQ_HOT_CLONES
+void synthesize_frames(const float* basis, const float* coefficients, size_t stride, uint32_t n, uint32_t components,
+                       uint32_t vertices, uint32_t first, uint32_t last, uint32_t vertex_begin, uint32_t vertex_end,
+                       float* out) {
+  const size_t frame_stride = 3 * size_t{vertices};
+  for (uint32_t v0 = vertex_begin; v0 < vertex_end; v0 += kSynthesisTile) {
+    const uint32_t width = std::min(kSynthesisTile, vertex_end - v0);
+    for (uint32_t t = first; t < last; ++t) {
+      const float* bx = basis + size_t{t} * components;
+      synthesize_tile(bx, bx + size_t{n} * components, bx + 2 * size_t{n} * components, coefficients + v0, stride,
+                      components, width, out + (t - first) * frame_stride + 3 * size_t{v0});
     }
   }
 }
 
 void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
+                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end, float* out) {
+  synthesize_frames(basis.data(), coefficients.data(), vertices, n, components, vertices, 0, n, vertex_begin,
+                    vertex_end, out);
+}
+
+void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
                        uint32_t components, uint32_t vertices, float* out, unsigned threads) {
   // Vertex ranges of whole tiles, one task each.
-  const uint32_t tiles = (vertices + kTile - 1) / kTile;
+  const uint32_t tiles = (vertices + kSynthesisTile - 1) / kSynthesisTile;
   const uint32_t tasks_wanted = std::max(1u, std::min<uint32_t>(threads == 0 ? 2 : threads, tiles));
   std::vector<std::function<bool()>> tasks;
   for (uint32_t i = 0; i < tasks_wanted; ++i) {
-    const uint32_t begin = std::min(vertices, tiles * i / tasks_wanted * kTile);
-    const uint32_t end = std::min(vertices, tiles * (i + 1) / tasks_wanted * kTile);
+    const uint32_t begin = std::min(vertices, tiles * i / tasks_wanted * kSynthesisTile);
+    const uint32_t end = std::min(vertices, tiles * (i + 1) / tasks_wanted * kSynthesisTile);
     tasks.emplace_back([=] {
       synthesize_window(basis, coefficients, n, components, vertices, begin, end, out);
       return true;
@@ -225,59 +269,95 @@ GofReport window_report(const WindowChunk& w, uint64_t chunk_bytes) {
   return r;
 }
 
-Status decode_window(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g, const CodingGraph& graph,
-                     unsigned threads, const std::string& context, HugeVector<float>& frames) {
-  auto chunk = parse_window_chunk(payload, header, g);
+StatusOr<std::unique_ptr<WindowFieldsDecoding>> WindowFieldsDecoding::start(std::vector<uint8_t> payload,
+                                                                            const FileHeader& header, uint32_t g,
+                                                                            const CodingGraph& graph,
+                                                                            std::string context) {
+  std::unique_ptr<WindowFieldsDecoding> d(new WindowFieldsDecoding());
+  d->payload_ = std::move(payload);
+  auto chunk = parse_window_chunk(d->payload_, header, g);
   if (!chunk.ok()) return std::move(chunk).take_status().context(context);
-  const WindowChunk& c = *chunk;
-  const uint32_t n = c.frames, k_count = c.components, vertices = header.vertex_count;
-  frames.resize(size_t{n} * 3 * vertices);
-  if (k_count == 0) {
-    if (!c.basis.empty() || !c.first.empty() || !c.second.empty()) {
-      return Corrupt("{}: window without components has streams of {}, {} and {} bytes", context, c.basis.size(),
-                     c.first.size(), c.second.size());
-    }
-    std::fill(frames.begin(), frames.end(), 0.0f);
-    return {};
+  const WindowChunk& c = d->chunk_ = *chunk;
+  if (c.components == 0 && (!c.basis.empty() || !c.first.empty() || !c.second.empty())) {
+    return Corrupt("{}: window without components has streams of {}, {} and {} bytes", context, c.basis.size(),
+                   c.first.size(), c.second.size());
   }
-  QuantizedBasis basis;
-  basis.rows = 3 * n;
-  basis.components = k_count;
-  StreamFault fault;
-  if (!decode_basis(c.basis, &basis, &fault)) {
-    return Corrupt("{}: basis stream corrupt{}: {}", context,
-                   fault.frame >= 0 ? " at component " + std::to_string(fault.frame) : std::string(), fault.what);
-  }
-  const uint32_t m_count = c.coefficient_frames();
-  std::vector<int32_t> values(size_t{m_count} * 3 * vertices);
-  std::vector<Predictors> predictors(m_count);
-  const std::array<std::vector<SpatialFrame>, 2> streams = {
-      coefficient_spatial_frames(values, predictors, 0, c.first_stream, vertices, nullptr, c.step),
-      coefficient_spatial_frames(values, predictors, c.first_stream, m_count, vertices, nullptr, c.step)};
+  const std::array<uint32_t, 2> frames = {c.first_stream, c.coefficient_frames() - c.first_stream};
   const std::array<std::span<const uint8_t>, 2> bytes = {c.first, c.second};
   for (int s = 0; s < 2; ++s) {
-    if (streams[s].empty() && !bytes[s].empty()) {
+    if (frames[s] == 0 && !bytes[s].empty()) {
       return Corrupt("{}: coefficient stream {} has {} bytes and no frames", context, s + 1, bytes[s].size());
     }
   }
-  std::array<bool, 2> decoded = {true, true};
-  std::vector<std::function<bool()>> tasks;
-  for (int s = 0; s < 2; ++s) {
-    if (streams[s].empty()) continue;
-    tasks.emplace_back([&, s] { return decoded[s] = decode_spatial(bytes[s], streams[s], graph, s == 0); });
+  d->graph_ = &graph;
+  d->context_ = std::move(context);
+  WindowFields& f = d->fields;
+  f.window = g;
+  f.first_frame = c.first_frame;
+  f.frames = c.frames;
+  f.components = c.components;
+  f.vertices = header.vertex_count;
+  f.stride = (size_t{f.vertices} + kSynthesisTile - 1) / kSynthesisTile * kSynthesisTile;
+  f.coefficients.resize(size_t{f.components} * f.stride);
+  d->basis_.rows = 3 * c.frames;
+  d->basis_.components = c.components;
+  return d;
+}
+
+void WindowFieldsDecoding::run_part(uint32_t part) {
+  const WindowChunk& c = chunk_;
+  if (c.components == 0) return;
+  if (part == 0) {
+    ok_[0] = decode_basis(c.basis, &basis_, &basis_fault_);
+    if (ok_[0]) fields.basis = basis_.dequantized();
+    return;
   }
-  if (!run_all(tasks, {}, threads)) {
-    const int s = decoded[0] ? 1 : 0;
-    const StreamFault f = diagnose_spatial(bytes[s], streams[s], graph, s == 0);
-    const int64_t frame = f.frame >= 0 ? f.frame + (s == 0 ? 0 : c.first_stream) : -1;
+  // Coefficient stream `part`: its frames decoded, then dequantized into
+  // the fields of their components.
+  const bool first = part == 1;
+  const uint32_t m0 = first ? 0 : c.first_stream, m1 = first ? c.first_stream : c.coefficient_frames();
+  if (m0 == m1) return;
+  const uint32_t vertices = fields.vertices;
+  const size_t frame_stride = 3 * size_t{vertices};
+  HugeBuffer<int32_t> values((m1 - m0) * frame_stride);  // every value decoded before it is read
+  std::vector<Predictors> predictors(m1 - m0);
+  const std::vector<SpatialFrame> frames =
+      coefficient_spatial_frames(values, predictors, 0, m1 - m0, vertices, nullptr, c.step);
+  ok_[part] = decode_spatial(first ? c.first : c.second, frames, *graph_, first);
+  if (!ok_[part]) return;
+  for (uint32_t m = m0; m < m1; ++m) {
+    const int32_t* q = values.data() + (m - m0) * frame_stride;
+    for (uint32_t a = 0; a < 3 && 3 * m + a < c.components; ++a) {
+      float* out = fields.coefficients.data() + (3 * size_t{m} + a) * fields.stride;
+      for (uint32_t v = 0; v < vertices; ++v) out[v] = dequantize(q[3 * size_t{v} + a], c.step, kFractionBits);
+      std::fill(out + vertices, out + fields.stride, 0.0f);
+    }
+  }
+}
+
+Status WindowFieldsDecoding::finish() {
+  const WindowChunk& c = chunk_;
+  if (!ok_[0]) {
+    return Corrupt("{}: basis stream corrupt{}: {}", context_,
+                   basis_fault_.frame >= 0 ? " at component " + std::to_string(basis_fault_.frame) : std::string(),
+                   basis_fault_.what);
+  }
+  for (uint32_t s = 0; s < 2; ++s) {
+    if (ok_[s + 1]) continue;
+    // Decoded again, to say where it failed.
+    const uint32_t m0 = s == 0 ? 0 : c.first_stream, m1 = s == 0 ? c.first_stream : c.coefficient_frames();
+    std::vector<int32_t> values((m1 - m0) * 3 * size_t{fields.vertices});
+    std::vector<Predictors> predictors(m1 - m0);
+    const std::vector<SpatialFrame> frames =
+        coefficient_spatial_frames(values, predictors, 0, m1 - m0, fields.vertices, nullptr, c.step);
+    const StreamFault f = diagnose_spatial(s == 0 ? c.first : c.second, frames, *graph_, s == 0);
+    const int64_t frame = f.frame >= 0 ? f.frame + m0 : -1;
     std::string at = frame >= 0 ? fmt::format(" at coefficient frame {}", frame) : std::string(" at its end");
     if (f.vertex >= 0) at += fmt::format(", vertex {}", f.vertex);
     if (f.axis >= 0) at += fmt::format(", {}", "xyz"[f.axis]);
-    return Corrupt("{}: coefficient stream {} corrupt{}: {}", context, s + 1, at, f.what);
+    return Corrupt("{}: coefficient stream {} corrupt{}: {}", context_, s + 1, at, f.what);
   }
-  const std::vector<float> b = basis.dequantized();
-  const std::vector<float> coefficients = dequantize_coefficients(values, k_count, vertices, c.step);
-  synthesize_window(b, coefficients, n, k_count, vertices, frames.data(), threads);
+  if (c.components == 0) fields.basis.clear();
   return {};
 }
 

@@ -25,8 +25,11 @@
 // the measurements behind each choice.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "meshseq/codec/coding_graph.h"
@@ -72,7 +75,7 @@ uint32_t first_stream_frames(uint32_t frames);
 // Decoded coefficient values (1/16 step, vertex layout, 3 per vertex) of
 // frames [first, last), as the spatial coder's frames; `input` and the step
 // are the encoder's.
-std::vector<SpatialFrame> coefficient_spatial_frames(std::vector<int32_t>& values, std::vector<Predictors>& predictors,
+std::vector<SpatialFrame> coefficient_spatial_frames(std::span<int32_t> values, std::vector<Predictors>& predictors,
                                                      uint32_t first, uint32_t last, uint32_t vertices,
                                                      const float* input, float step);
 
@@ -81,6 +84,16 @@ std::vector<SpatialFrame> coefficient_spatial_frames(std::vector<int32_t>& value
 std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint32_t components, uint32_t vertices,
                                            float step);
 
+// Vertices per tile of the synthesis: a tile's accumulators (x, y and z of
+// one frame) stay in registers while the basis rows run over the components.
+inline constexpr uint32_t kSynthesisTile = 16;
+
+// out = frames [first, last) of B C (frame-major, (last - first) x 3V),
+// vertices [vertex_begin, vertex_end) only. B is rows x K (rows = 3n),
+// C is K x V with rows `stride` >= V apart.
+void synthesize_frames(const float* basis, const float* coefficients, size_t stride, uint32_t n, uint32_t components,
+                       uint32_t vertices, uint32_t first, uint32_t last, uint32_t vertex_begin, uint32_t vertex_end,
+                       float* out);
 // out (n x 3V, frame-major) = B C, B rows x K (rows = 3n), C K x V. Vertices
 // [vertex_begin, vertex_end) only.
 void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
@@ -89,10 +102,53 @@ void synthesize_window(std::span<const float> basis, std::span<const float> coef
 void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
                        uint32_t components, uint32_t vertices, float* out, unsigned threads);
 
-// Decodes window g's chunk `payload` into `frames` (frames x 3V).
-// `context` prefixes the error messages ("file: GOF g (offset o)").
-Status decode_window(std::span<const uint8_t> payload, const FileHeader& header, uint32_t g, const CodingGraph& graph,
-                     unsigned threads, const std::string& context, HugeVector<float>& frames);
+// A window's streams decoded: what any of its frames is made from.
+struct WindowFields {
+  uint32_t window = 0;
+  uint32_t first_frame = 0;
+  uint32_t frames = 0;  // n
+  uint32_t components = 0;
+  uint32_t vertices = 0;
+  size_t stride = 0;               // of a coefficient field: vertices rounded up to a tile
+  std::vector<float> basis;        // 3n x K, row-major
+  HugeBuffer<float> coefficients;  // K x stride, the padding zero
+
+  // Frames [first, last) of the window, vertices [vertex_begin,
+  // vertex_end), into `out` ((last - first) x 3V floats).
+  void synthesize(uint32_t first, uint32_t last, uint32_t vertex_begin, uint32_t vertex_end, float* out) const {
+    synthesize_frames(basis.data(), coefficients.data(), stride, frames, components, vertices, first, last,
+                      vertex_begin, vertex_end, out);
+  }
+};
+
+// Decoding window g's chunk into its fields, in kParts independent parts
+// (the basis, each coefficient stream) that threads may share: start()
+// checks the framing and allocates, run_part() decodes (each part once, any
+// thread, concurrently), finish() after every part gives the first failure
+// (the stream, coefficient frame, vertex and axis it was noticed at) or
+// leaves `fields` complete.
+class WindowFieldsDecoding {
+ public:
+  static constexpr uint32_t kParts = 3;
+  // `context` prefixes the error messages ("file: GOF g (offset o)").
+  static StatusOr<std::unique_ptr<WindowFieldsDecoding>> start(std::vector<uint8_t> payload, const FileHeader& header,
+                                                               uint32_t g, const CodingGraph& graph,
+                                                               std::string context);
+  void run_part(uint32_t part);
+  Status finish();
+
+  WindowFields fields;
+
+ private:
+  WindowFieldsDecoding() = default;
+  std::vector<uint8_t> payload_;
+  WindowChunk chunk_;
+  const CodingGraph* graph_ = nullptr;
+  std::string context_;
+  QuantizedBasis basis_;
+  StreamFault basis_fault_;
+  std::array<bool, kParts> ok_ = {true, true, true};
+};
 
 // What the report shows of a window (parse_window_chunk(): no entropy
 // decoding); `chunk_bytes`: the chunk's size, framing included.

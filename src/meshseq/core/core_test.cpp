@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <string>
 #include <vector>
 
 #include "meshseq/core/byte_io.h"
 #include "meshseq/core/crc32.h"
 #include "meshseq/core/file.h"
+#include "meshseq/core/parallel.h"
 #include "meshseq/core/sequence.h"
 #include "meshseq/core/status.h"
 #include "meshseq/testing/testing.h"
@@ -166,6 +168,27 @@ class CollectingSink final : public FrameSink {
  private:
   int64_t fail_at_;
 };
+
+// Every part of a SharedJob runs exactly once, whether workers take some or
+// the caller takes all, and finish() returns only when all are done.
+TEST(SharedJob, EveryPartRunsOnceAndFinishWaitsForAll) {
+  for (size_t workers : {0u, 1u, 3u}) {
+    std::unique_ptr<WorkerPool> pool = workers ? WorkerPool::create(workers) : nullptr;
+    for (int round = 0; round < 20; ++round) {
+      const uint32_t parts = 1 + 37 * static_cast<uint32_t>(round);
+      std::vector<std::atomic<int>> runs(parts);
+      std::atomic<uint32_t> done{0};
+      auto job = std::make_shared<SharedJob>(parts, [&](uint32_t i) {
+        runs[i].fetch_add(1);
+        done.fetch_add(1);
+      });
+      for (size_t t = 0; pool && t < pool->threads(); ++t) pool->submit([job] { job->run(); });
+      job->finish();
+      EXPECT_EQ(done.load(), parts);
+      for (uint32_t i = 0; i < parts; ++i) ASSERT_EQ(runs[i].load(), 1) << i;
+    }
+  }
+}
 
 TEST(CopyFrames, CopiesEveryFrameInOrder) {
   // More frames than the ring holds (64), and a single frame; frame by frame

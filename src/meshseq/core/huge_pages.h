@@ -10,6 +10,8 @@
 
 #include <cstddef>
 #include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace meshseq {
@@ -42,5 +44,31 @@ struct HugePageAllocator {
 
 template <typename T>
 using HugeVector = std::vector<T, HugePageAllocator<T>>;
+
+// The same, for buffers that are written in full before they are read:
+// resize() leaves new elements uninitialized (no pass over fresh memory
+// that the first write would make anyway).
+template <typename T>
+struct UninitializedHugePageAllocator : HugePageAllocator<T> {
+  static_assert(std::is_trivially_default_constructible_v<T>);
+  template <typename U>
+  struct rebind {
+    using other = UninitializedHugePageAllocator<U>;
+  };
+  UninitializedHugePageAllocator() = default;
+  template <typename U>
+  UninitializedHugePageAllocator(const UninitializedHugePageAllocator<U>&) {}  // NOLINT: converting
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
+template <typename T>
+using HugeBuffer = std::vector<T, UninitializedHugePageAllocator<T>>;
 
 }  // namespace meshseq

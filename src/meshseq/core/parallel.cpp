@@ -108,4 +108,18 @@ void WorkerPool::enqueue(std::function<void()> job, bool) { job(); }
 void WorkerPool::work() {}
 #endif
 
+void SharedJob::run() {
+  for (uint32_t i = next_++; i < parts_; i = next_++) {
+    part_(i);
+    std::lock_guard lock(mutex_);
+    if (++done_ == parts_) done_changed_.notify_all();
+  }
+}
+
+void SharedJob::finish() {
+  run();
+  std::unique_lock lock(mutex_);
+  done_changed_.wait(lock, [&] { return done_ == parts_; });
+}
+
 }  // namespace meshseq

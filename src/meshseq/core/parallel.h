@@ -2,8 +2,10 @@
 // decode independently). Without threads (the WASM build) they run in turn.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
@@ -49,6 +51,31 @@ class WorkerPool {
   size_t thread_count_ = 0;
   struct Threads;
   std::unique_ptr<Threads> threads_;
+};
+
+// Work in independent parts that a worker thread (run(), submitted to a
+// WorkerPool) and the thread that needs the result (finish()) take between
+// them: each takes the parts not yet taken, so the result comes as soon as
+// both can make it, and finish() never waits for a worker that has not
+// started. `part` must not throw.
+class SharedJob {
+ public:
+  SharedJob(uint32_t parts, std::function<void(uint32_t)> part) : parts_(parts), part_(std::move(part)) {}
+  SharedJob(const SharedJob&) = delete;
+  SharedJob& operator=(const SharedJob&) = delete;
+
+  // Takes parts until none is left.
+  void run();
+  // run(), then waits for the parts that others took.
+  void finish();
+
+ private:
+  const uint32_t parts_;
+  const std::function<void(uint32_t)> part_;
+  std::atomic<uint32_t> next_{0};
+  std::mutex mutex_;
+  std::condition_variable done_changed_;
+  uint32_t done_ = 0;
 };
 
 }  // namespace meshseq

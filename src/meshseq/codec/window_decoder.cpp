@@ -1,0 +1,194 @@
+#include "meshseq/codec/window_decoder.h"
+
+#include <algorithm>
+#include <exception>
+
+#if !defined(__EMSCRIPTEN__)
+#include <thread>
+#endif
+
+namespace meshseq::codec {
+namespace {
+
+// A block is about this many floats (2 MB): big enough that handing one
+// over costs nothing beside making it, small enough to stay in the cache
+// while the caller writes it.
+constexpr size_t kBlockFloats = size_t{1} << 19;
+// Parts of a synthesis (vertex ranges of whole tiles) that threads share.
+constexpr uint32_t kSynthesisParts = 8;
+
+}  // namespace
+
+struct WindowDecoder::Fields {
+  uint32_t window = 0;
+  std::unique_ptr<WindowFieldsDecoding> decoding;
+  std::shared_ptr<SharedJob> job;  // shared with the workers it is submitted to
+  std::array<std::exception_ptr, WindowFieldsDecoding::kParts> thrown;
+  bool finished = false;
+  Status status;
+
+  // Waits for (and helps with) the decoding; then `status` says how it went.
+  // An allocation that failed on a worker is rethrown here.
+  void finish() {
+    if (finished) return;
+    job->finish();
+    finished = true;
+    for (const std::exception_ptr& e : thrown) {
+      if (e) std::rethrow_exception(e);
+    }
+    status = decoding->finish();
+  }
+};
+
+struct WindowDecoder::Block {
+  uint32_t window = UINT32_MAX;
+  uint32_t index = 0;  // of the block in its window
+  uint32_t first = 0;  // its first frame, in the window
+  uint32_t frames = 0;
+  HugeBuffer<float> data;          // frames x 3V, written in full by the synthesis
+  std::shared_ptr<SharedJob> job;  // shared with the workers it is submitted to
+};
+
+WindowDecoder::WindowDecoder(const CodedFile& file, [[maybe_unused]] unsigned threads) : file_(file) {
+  const size_t stride = std::max<size_t>(1, file.stride());
+  block_frames_ = static_cast<uint32_t>(std::clamp<size_t>(kBlockFloats / stride, 1, file.header.gof_size));
+#if !defined(__EMSCRIPTEN__)
+  const unsigned cores = threads ? threads : std::thread::hardware_concurrency();
+  if (cores > 1) pool_ = WorkerPool::create(cores - 1);
+#endif
+}
+
+WindowDecoder::~WindowDecoder() { pool_.reset(); }
+
+void WindowDecoder::submit(const std::shared_ptr<SharedJob>& job, bool ahead) {
+  if (!pool_) return;
+  // Each worker takes parts; one that starts after the last part is done
+  // finds none (the job lives until then).
+  for (size_t t = 0; t < pool_->threads(); ++t) {
+    if (ahead) {
+      pool_->submit([job] { job->run(); });
+    } else {
+      pool_->submit_first([job] { job->run(); });
+    }
+  }
+}
+
+StatusOr<std::unique_ptr<WindowDecoder::Fields>> WindowDecoder::start_fields(uint32_t g, bool ahead) {
+  MESHSEQ_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, file_.read_gof_chunk(g));
+  MESHSEQ_ASSIGN_OR_RETURN(
+      std::unique_ptr<WindowFieldsDecoding> decoding,
+      WindowFieldsDecoding::start(std::move(bytes), file_.header, g, file_.graph, file_.gof_context(g)));
+  auto f = std::make_unique<Fields>();
+  f->window = g;
+  f->decoding = std::move(decoding);
+  Fields* self = f.get();
+  f->job = std::make_shared<SharedJob>(WindowFieldsDecoding::kParts, [self](uint32_t part) {
+    try {
+      self->decoding->run_part(part);
+    } catch (...) {
+      self->thrown[part] = std::current_exception();
+    }
+  });
+  submit(f->job, ahead);
+  return f;
+}
+
+StatusOr<const WindowFields*> WindowDecoder::fields_for(uint32_t g) {
+  if (!fields_ || fields_->window != g) {
+    fields_.reset();
+    if (next_fields_ && next_fields_->window == g) {
+      fields_ = std::move(next_fields_);
+    } else {
+      MESHSEQ_ASSIGN_OR_RETURN(fields_, start_fields(g, false));
+    }
+  }
+  fields_->finish();
+  if (!fields_->status.ok()) {
+    Status s = fields_->status;
+    fields_.reset();
+    return s;
+  }
+  return &fields_->decoding->fields;
+}
+
+void WindowDecoder::start_block(Block& block, uint32_t b, bool ahead) {
+  const WindowFields& f = fields_->decoding->fields;
+  block.window = f.window;
+  block.index = b;
+  block.first = b * block_frames_;
+  block.frames = std::min(block_frames_, f.frames - block.first);
+  block.data.resize(size_t{block.frames} * file_.stride());
+  const uint32_t tiles = (f.vertices + kSynthesisTile - 1) / kSynthesisTile;
+  const uint32_t parts = std::max(1u, std::min(tiles, kSynthesisParts));
+  Block* out = &block;
+  block.job = std::make_shared<SharedJob>(parts, [&f, out, tiles, parts](uint32_t i) {
+    const uint32_t begin = std::min(f.vertices, tiles * i / parts * kSynthesisTile);
+    const uint32_t end = std::min(f.vertices, tiles * (i + 1) / parts * kSynthesisTile);
+    f.synthesize(out->first, out->first + out->frames, begin, end, out->data.data());
+  });
+  submit(block.job, ahead);
+  if (!ahead) block.job->finish();
+}
+
+void WindowDecoder::settle() {
+  if (ahead_ && ahead_->job) {
+    ahead_->job->finish();
+    ahead_->job.reset();
+    ahead_->window = UINT32_MAX;
+  }
+}
+
+void WindowDecoder::start_ahead(uint32_t g, uint32_t b) {
+  if (!pool_) return;  // one thread: everything is made when asked for
+  const WindowFields& f = fields_->decoding->fields;
+  if (b + 1 < (f.frames + block_frames_ - 1) / block_frames_) {
+    if (!ahead_) ahead_ = std::make_unique<Block>();
+    start_block(*ahead_, b + 1, true);
+    return;
+  }
+  if (g + 1 >= file_.header.gof_count() || (next_fields_ && next_fields_->window == g + 1)) return;
+  if (next_fields_) next_fields_->finish();
+  next_fields_.reset();
+  // A failure is reported when the window is asked for (it is decoded again then).
+  auto next = start_fields(g + 1, true);
+  if (next.ok()) next_fields_ = std::move(*next);
+}
+
+StatusOr<std::span<const float>> WindowDecoder::read_block(uint32_t index, uint32_t* first) {
+  const uint32_t g = index / file_.header.gof_size;
+  const uint32_t b = (index - g * file_.header.gof_size) / block_frames_;
+  if (ahead_ && ahead_->window == g && ahead_->index == b) {
+    ahead_->job->finish();
+    ahead_->job.reset();
+    std::swap(block_, ahead_);
+    ahead_->window = UINT32_MAX;  // the block handed out before: free for the next one
+  } else {
+    settle();
+    MESHSEQ_RETURN_IF_ERROR(fields_for(g).status());
+    if (!block_) block_ = std::make_unique<Block>();
+    start_block(*block_, b, false);
+    block_->job.reset();
+  }
+  start_ahead(g, b);
+  *first = g * file_.header.gof_size + block_->first;
+  return std::span<const float>(block_->data).first(size_t{block_->frames} * file_.stride());
+}
+
+Status WindowDecoder::decode_window(uint32_t g, HugeVector<float>& frames) {
+  settle();
+  MESHSEQ_ASSIGN_OR_RETURN(const WindowFields* f, fields_for(g));
+  frames.resize(size_t{f->frames} * file_.stride());
+  const uint32_t tiles = (f->vertices + kSynthesisTile - 1) / kSynthesisTile;
+  const uint32_t parts = std::max(1u, std::min(tiles, kSynthesisParts));
+  float* out = frames.data();
+  auto job = std::make_shared<SharedJob>(parts, [f, out, tiles, parts](uint32_t i) {
+    const uint32_t begin = std::min(f->vertices, tiles * i / parts * kSynthesisTile);
+    const uint32_t end = std::min(f->vertices, tiles * (i + 1) / parts * kSynthesisTile);
+    f->synthesize(0, f->frames, begin, end, out);
+  });
+  submit(job, false);
+  job->finish();
+  return {};
+}
+
+}  // namespace meshseq::codec
