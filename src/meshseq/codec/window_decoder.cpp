@@ -149,6 +149,10 @@ void WindowDecoder::start_ahead(uint32_t g, uint32_t b) {
   if (g + 1 >= file_.header.gof_count() || (next_fields_ && next_fields_->window == g + 1)) return;
   if (next_fields_) next_fields_->finish();
   next_fields_.reset();
+  // Every block of window g is made: its fields go before the next window's
+  // come (a reader going back decodes them again), so that one window's
+  // fields are held at a time.
+  fields_.reset();
   // A failure is reported when the window is asked for (it is decoded again then).
   auto next = start_fields(g + 1, true);
   if (next.ok()) next_fields_ = std::move(*next);
