@@ -74,6 +74,12 @@ constexpr double kKltBpvfTolerance = 0.012;
 constexpr int kKltMaxTrials = 10;
 constexpr double kKltMinQuality = -20.0, kKltMaxQuality = 30.0;
 constexpr double kKltBitsPerQuality = 0.31;
+// With more than one window, each keeps between trials the vectors it needs
+// at a step this much finer than the first trial's (or than the one that
+// needed more): a search that goes finer analyses a window again.
+constexpr double kKltKeepFactor = 4.0;
+// The frames that the error and the reconstruction take at a time, by size.
+constexpr size_t kKltFrameBytes = size_t{256} << 10;
 
 // One encode: the file's head (header, connectivity), the plan of the rate
 // control (its first pass), the GOFs in order, the tail.
@@ -92,16 +98,26 @@ class SequenceEncoder {
   Status finish();
 
   // The trajectory KLT: every window analysed once, then coded at one step
-  // for the whole sequence (searched for with a target), the last time into
-  // the file.
+  // for the whole sequence (searched for with a target). With `write` the
+  // windows go into the file as they are coded; a trial of the search keeps
+  // them instead, and the one chosen goes into the file as it is (with a
+  // reconstruction to write, its step is coded once more).
   struct WindowTrial {
+    float step = 0.0f;
     uint64_t bytes = 0;  // of the whole file
     ErrorMetrics error;
+    std::optional<ErrorAccumulator> accumulator;
+    std::vector<GofReport> gofs;
+    std::vector<std::vector<uint8_t>> chunks;  // without `write`, until dropped
   };
   Status code_windows();
   Status read_window(uint32_t w);
   StatusOr<WindowTrial> code_all_windows(float step, bool write);
-  StatusOr<float> search_window_step();
+  Status add_window(const GofReport& gof, std::span<const uint8_t> chunk);
+  Status commit_windows(WindowTrial trial);
+  StatusOr<WindowTrial> search_window_step();
+  double first_window_quality() const;
+  double max_window_quality() const;
 
   const EncoderOptions& options_;
   RangeCheckedSource source_;
@@ -122,8 +138,11 @@ class SequenceEncoder {
   // The trajectory KLT.
   CodingGraph graph_;
   std::vector<WindowAnalysis> analyses_;
-  int64_t window_read_ = -1;  // the window in frames_buffer_
-  double min_step_ = 0.0;     // the finest step the format holds for this sequence
+  Trajectories window_;
+  KltScratch scratch_;
+  int64_t window_read_ = -1;                          // the window in window_
+  std::vector<float> originals_chunk_, recon_chunk_;  // a few frames each
+  double min_step_ = 0.0;                             // the finest step the format holds for this sequence
   uint32_t window_trials_ = 0;
 };
 
@@ -288,54 +307,94 @@ Status SequenceEncoder::read_window(uint32_t w) {
   const size_t stride = size_t{h_.vertex_count} * 3;
   const uint32_t n = h_.gof_frames(w);
   window_read_ = -1;
-  frames_buffer_.resize(size_t{n} * stride);
-  for (uint32_t t = 0; t < n; ++t) {
-    MESHSEQ_RETURN_IF_ERROR(
-        frames_->read_frame(w * h_.gof_size + t, std::span<float>(frames_buffer_).subspan(t * stride, stride)));
+  window_.resize(n, h_.vertex_count);
+  const uint32_t step = static_cast<uint32_t>(originals_chunk_.size() / stride);
+  for (uint32_t t0 = 0; t0 < n; t0 += step) {
+    const uint32_t count = std::min(step, n - t0);
+    for (uint32_t t = 0; t < count; ++t) {
+      MESHSEQ_RETURN_IF_ERROR(frames_->read_frame(w * h_.gof_size + t0 + t,
+                                                  std::span<float>(originals_chunk_).subspan(t * stride, stride)));
+    }
+    window_.set_frames(t0, count, originals_chunk_);
   }
   window_read_ = w;
   return {};
 }
 
 Status SequenceEncoder::code_windows() {
+  const size_t stride = size_t{h_.vertex_count} * 3;
+  const size_t chunk_frames = std::clamp<size_t>(kKltFrameBytes / (sizeof(float) * stride), 1, h_.gof_size);
+  originals_chunk_.resize(chunk_frames * stride);
+  recon_chunk_.resize(chunk_frames * stride);
+  // The vectors each window keeps: all of them with one window; with more,
+  // those of the candidates at the first trial's step (no coarser than it
+  // will be: the finest step the format holds is not known yet), a margin
+  // finer with a search.
+  const bool search = options_.target_bpvf || options_.target_kg;
+  const float diagonal = std::max(h_.bbox_diagonal, 1e-30f);
+  double keep_step = 0.0;
+  if (h_.gof_count() > 1) {
+    keep_step = search ? diagonal * std::exp2(-first_window_quality()) / kKltKeepFactor
+                       : diagonal * static_cast<float>(std::exp2(-options_.quality));
+  }
   double max_abs = 0.0;
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
-    for (float x : frames_buffer_) max_abs = std::max(max_abs, std::abs(static_cast<double>(x)));
-    analyses_.push_back(analyse_window(frames_buffer_, h_.gof_frames(w), h_.vertex_count));
+    for (double x : window_.values) max_abs = std::max(max_abs, std::abs(x));
+    analyses_.push_back(analyse_window(window_, keep_step));
   }
   // The finest step whose values stay within the format's ranges: the
   // coefficients (at most sqrt(3n) max |x|) within 2^25 steps (the basis's
   // steps are bounded on their own: klt_encoder.cpp).
   min_step_ = std::max(max_abs * std::sqrt(3.0 * h_.gof_size) * 0x1p-25, 1e-30);
-  float step = std::max(h_.bbox_diagonal, 1e-30f) * static_cast<float>(std::exp2(-options_.quality));
+  float step = diagonal * static_cast<float>(std::exp2(-options_.quality));
   step = std::max(step, static_cast<float>(min_step_));
-  if (options_.target_bpvf || options_.target_kg) {
-    MESHSEQ_ASSIGN_OR_RETURN(step, search_window_step());
+  // The coefficient matrices for the most candidates of a window at the
+  // first step coded, before the first trial.
+  const float first_step =
+      search ? static_cast<float>(double{diagonal} *
+                                  std::exp2(-std::clamp(first_window_quality(), kKltMinQuality, max_window_quality())))
+             : step;
+  uint32_t most = 0;
+  for (const WindowAnalysis& a : analyses_) most = std::max(most, candidate_count(a, first_step));
+  scratch_.reserve(most, h_.vertex_count);
+  if (search) {
+    MESHSEQ_ASSIGN_OR_RETURN(WindowTrial best, search_window_step());
+    if (!reconstruction_) return commit_windows(std::move(best));
+    step = best.step;
   }
   return code_all_windows(step, true).status();
 }
 
 StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float step, bool write) {
   const size_t stride = size_t{h_.vertex_count} * 3;
+  const uint32_t chunk_frames = static_cast<uint32_t>(originals_chunk_.size() / stride);
   ErrorAccumulator error(h_.vertex_count);
   std::vector<uint64_t> offsets;
   uint64_t bytes = file_.bytes();
-  PartBits& bits = result_.report.parts;
+  WindowTrial trial;
+  trial.step = step;
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
     const uint32_t n = h_.gof_frames(w);
-    const CodedWindow coded =
-        code_window(analyses_[w], frames_buffer_, w, w * h_.gof_size, step, graph_, options_.threads);
+    WindowAnalysis& analysis = analyses_[w];
+    if (candidate_count(analysis, step) > analysis.stored) {
+      analysis = WindowAnalysis{};
+      analysis = analyse_window(window_, step / kKltKeepFactor);
+    }
+    CodedWindow coded = code_window(analysis, window_, w, w * h_.gof_size, step, graph_, scratch_);
     offsets.push_back(bytes);
     bytes += coded.chunk.size();
-    for (uint32_t t = 0; t < n; ++t) {
-      const std::span<const float> rec(coded.recon.data() + t * stride, stride);
-      error.add_frame(std::span<const float>(frames_buffer_).subspan(t * stride, stride), rec);
-      if (write && reconstruction_) MESHSEQ_RETURN_IF_ERROR(reconstruction_->write_frame(rec));
+    for (uint32_t t0 = 0; t0 < n; t0 += chunk_frames) {
+      const uint32_t count = std::min(chunk_frames, n - t0);
+      window_.get_frames(t0, count, originals_chunk_);
+      reconstruct_frames(coded, n, h_.vertex_count, t0, count, recon_chunk_.data(), options_.threads);
+      for (uint32_t t = 0; t < count; ++t) {
+        const std::span<const float> rec(recon_chunk_.data() + t * stride, stride);
+        error.add_frame(std::span<const float>(originals_chunk_).subspan(t * stride, stride), rec);
+        if (write && reconstruction_) MESHSEQ_RETURN_IF_ERROR(reconstruction_->write_frame(rec));
+      }
     }
-    if (!write) continue;
-    MESHSEQ_RETURN_IF_ERROR(file_.add_gof(coded.chunk));
     GofReport gof;
     gof.first_frame = w * h_.gof_size;
     gof.frames = n;
@@ -344,34 +403,76 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float s
     gof.components = coded.components;
     gof.basis_bytes = coded.basis_bytes;
     gof.coefficient_bytes = coded.coefficient_bytes;
-    bits.basis += 8 * coded.basis_bytes;
-    bits.coefficients += 8 * coded.coefficient_bytes;
-    result_.report.gofs.push_back(std::move(gof));
-    if (options_.progress) options_.progress(w * h_.gof_size + n, h_.frame_count);
+    if (write) {
+      MESHSEQ_RETURN_IF_ERROR(add_window(gof, coded.chunk));
+    } else {
+      trial.gofs.push_back(std::move(gof));
+      trial.chunks.push_back(std::move(coded.chunk));
+    }
   }
   if (write) error_ = error;
-  WindowTrial trial;
   trial.bytes = bytes + kChunkOverhead + serialize_index(offsets).size() + kTrailerBytes;
   trial.error = error.result();
+  trial.accumulator = error;
   return trial;
 }
 
-// The step that meets --kg or --bpvf over the sequence: error and bits are
+// Writes a window's chunk and counts its bits.
+Status SequenceEncoder::add_window(const GofReport& gof, std::span<const uint8_t> chunk) {
+  MESHSEQ_RETURN_IF_ERROR(file_.add_gof(chunk));
+  PartBits& bits = result_.report.parts;
+  bits.basis += 8 * gof.basis_bytes;
+  bits.coefficients += 8 * gof.coefficient_bytes;
+  result_.report.gofs.push_back(gof);
+  if (options_.progress) options_.progress(gof.first_frame + gof.frames, h_.frame_count);
+  return {};
+}
+
+// The windows of a trial into the file, as code_all_windows(step, true)
+// would have written them.
+Status SequenceEncoder::commit_windows(WindowTrial trial) {
+  for (size_t w = 0; w < trial.gofs.size(); ++w) MESHSEQ_RETURN_IF_ERROR(add_window(trial.gofs[w], trial.chunks[w]));
+  error_ = *trial.accumulator;
+  return {};
+}
+
+// The search's first guess from the sequences measured (docs/DECISIONS.md):
+// KG 0.15 % and about 1.6 bpvf near Q = 9.4; within the search's range.
+double SequenceEncoder::first_window_quality() const {
+  const bool kg = options_.target_kg.has_value();
+  const double target = kg ? *options_.target_kg : *options_.target_bpvf;
+  const double quality = kg ? 9.4 - std::log2(target / 0.15) : 9.4 + std::log(target / 1.6) / kKltBitsPerQuality;
+  return std::clamp(quality, kKltMinQuality, kKltMaxQuality);
+}
+
+// The finest the search tries: Q at most kKltMaxQuality, the step no finer
+// than the format holds.
+double SequenceEncoder::max_window_quality() const {
+  return std::min(kKltMaxQuality, std::log2(std::max(h_.bbox_diagonal, 1e-30f) / min_step_));
+}
+
+// The trial that meets --kg or --bpvf over the sequence: error and bits are
 // monotone in the step, smooth in its logarithm; secant steps on
 // Q = -log2(step / diagonal) against the logarithm of the miss, inside the
 // bracket once two trials straddle the target.
-StatusOr<float> SequenceEncoder::search_window_step() {
+StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::search_window_step() {
   const bool kg = options_.target_kg.has_value();
   const double target = kg ? *options_.target_kg : *options_.target_bpvf;
   const double tolerance = kg ? kKltKgTolerance : kKltBpvfTolerance;
   const double diagonal = std::max(h_.bbox_diagonal, 1e-30f);
   const double vertex_frames = static_cast<double>(h_.vertex_count) * h_.frame_count;
-  const double max_quality = std::min(kKltMaxQuality, std::log2(diagonal / min_step_));
+  const double max_quality = max_window_quality();
   // g(Q): the log of the miss, increasing in Q (finer steps: less error, more bits).
   struct Point {
     double q, g;
   };
   std::vector<Point> points;
+  std::vector<WindowTrial> trials;
+  // The trials that can still be chosen below: the first nearest the target
+  // and, for bits, the first nearest under it; the others' windows are
+  // dropped.
+  size_t nearest = 0;
+  std::optional<size_t> under;
   auto trial = [&](double quality) -> Status {
     MESHSEQ_ASSIGN_OR_RETURN(WindowTrial t,
                              code_all_windows(static_cast<float>(diagonal * std::exp2(-quality)), false));
@@ -379,11 +480,16 @@ StatusOr<float> SequenceEncoder::search_window_step() {
     const double value = kg ? t.error.kg_error_percent : 8.0 * static_cast<double>(t.bytes) / vertex_frames;
     const double miss = std::log(std::max(value, 1e-12) / target);
     points.push_back({quality, kg ? -miss : miss});
+    trials.push_back(std::move(t));
+    const size_t i = points.size() - 1;
+    if (std::abs(points[i].g) < std::abs(points[nearest].g)) nearest = i;
+    if (!kg && points[i].g <= 0 && (!under || points[i].g > points[*under].g)) under = i;
+    for (size_t j = 0; j < i + 1; ++j) {
+      if (j != nearest && j != under) trials[j].chunks = {};
+    }
     return {};
   };
-  // A first guess from the sequences measured (docs/DECISIONS.md): KG 0.15 %
-  // and about 1.6 bpvf near Q = 9.4.
-  double quality = kg ? 9.4 - std::log2(target / 0.15) : 9.4 + std::log(target / 1.6) / kKltBitsPerQuality;
+  double quality = first_window_quality();
   for (int i = 0; i < kKltMaxTrials; ++i) {
     MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, kKltMinQuality, max_quality)));
     if (std::abs(points.back().g) <= std::log1p(tolerance)) break;
@@ -411,17 +517,9 @@ StatusOr<float> SequenceEncoder::search_window_step() {
     }
   }
   // The trial nearest the target (bits: the nearest at or under it, if any).
-  const Point* best = &points.front();
-  for (const Point& p : points) {
-    const bool better = std::abs(p.g) < std::abs(best->g);
-    if (better) best = &p;
-  }
-  if (!kg && best->g > std::log1p(tolerance)) {
-    for (const Point& p : points) {
-      if (p.g <= 0 && (best->g > 0 || p.g > best->g)) best = &p;
-    }
-  }
-  return static_cast<float>(diagonal * std::exp2(-std::clamp(best->q, kKltMinQuality, max_quality)));
+  size_t best = nearest;
+  if (!kg && points[best].g > std::log1p(tolerance) && under) best = *under;
+  return std::move(trials[best]);
 }
 
 Status SequenceEncoder::finish() {

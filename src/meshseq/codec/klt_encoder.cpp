@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numeric>
 
@@ -13,6 +14,7 @@ namespace {
 
 using Eigen::Index;
 using Eigen::MatrixXd;
+using Coefficients = Eigen::Ref<const MatrixXd>;
 using Eigen::VectorXd;
 
 // Components with coefficients of rms below this many steps are not tried.
@@ -24,17 +26,8 @@ constexpr double kComponentSideBits = 16.0;
 constexpr int32_t kMinBasisStepExponent = -8 * 28;
 static_assert(kMaxBasisValue == int32_t{1} << 28);
 
-// Y (3n x V): Y(a n + t, v) = frame t, vertex v, axis a.
-MatrixXd trajectories(std::span<const float> frames, uint32_t n, uint32_t vertices) {
-  MatrixXd y(3 * Index{n}, Index{vertices});
-  const size_t stride = 3 * size_t{vertices};
-  for (uint32_t t = 0; t < n; ++t) {
-    const float* f = frames.data() + t * stride;
-    for (uint32_t v = 0; v < vertices; ++v) {
-      for (uint32_t a = 0; a < 3; ++a) y(Index{a} * n + t, v) = f[3 * size_t{v} + a];
-    }
-  }
-  return y;
+Eigen::Map<const MatrixXd> matrix(const Trajectories& y) {
+  return {y.values.data(), 3 * Index{y.n}, Index{y.vertices}};
 }
 
 struct Quantized {
@@ -76,7 +69,7 @@ struct CodedFields {
   uint32_t first_stream = 0;
 };
 
-CodedFields code_fields(const MatrixXd& c, float q, const CodingGraph& graph) {
+CodedFields code_fields(const Coefficients& c, float q, const CodingGraph& graph) {
   const uint32_t k_count = static_cast<uint32_t>(c.rows()), vertices = static_cast<uint32_t>(c.cols());
   const uint32_t m_count = (k_count + 2) / 3;
   const size_t stride = 3 * size_t{vertices};
@@ -106,7 +99,7 @@ CodedFields code_fields(const MatrixXd& c, float q, const CodingGraph& graph) {
 
 // Bits of component k's coefficients coded alone (one frame, x only) and
 // their dequantized values.
-double code_alone(const MatrixXd& c, Index k, float q, const CodingGraph& graph, VectorXd* dequantized) {
+double code_alone(const Coefficients& c, Index k, float q, const CodingGraph& graph, VectorXd* dequantized) {
   const uint32_t vertices = static_cast<uint32_t>(c.cols());
   std::vector<float> input(3 * size_t{vertices}, 0.0f);
   for (uint32_t v = 0; v < vertices; ++v) input[3 * size_t{v}] = static_cast<float>(c(k, v));
@@ -126,15 +119,16 @@ double code_alone(const MatrixXd& c, Index k, float q, const CodingGraph& graph,
 }
 
 // The components worth their bits among the candidates (indices into them).
-std::vector<uint32_t> choose_components(const Quantized& qb, const MatrixXd& y, const MatrixXd& c, float q,
-                                        const CodingGraph& graph) {
+// `c` (the candidates' coefficients) becomes their dequantized values, each
+// row coded alone.
+std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<const MatrixXd>& y,
+                                        Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph) {
   const Index k_count = c.rows();
-  MatrixXd cq(k_count, c.cols());
   std::vector<double> bits(static_cast<size_t>(k_count));
   for (Index k = 0; k < k_count; ++k) {
     VectorXd row;
     bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
-    cq.row(k) = row.transpose();
+    c.row(k) = row.transpose();
     QuantizedBasis one;
     one.rows = qb.basis.rows;
     one.components = 1;
@@ -145,6 +139,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const MatrixXd& y, 
   }
   // The squared error that dropping component k adds to the reconstruction
   // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2.
+  const Eigen::Map<MatrixXd>& cq = c;
   const MatrixXd p = y * cq.transpose();
   const MatrixXd g = cq * cq.transpose();
   const MatrixXd rc = p - qb.b * g;
@@ -159,70 +154,129 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const MatrixXd& y, 
 
 }  // namespace
 
-WindowAnalysis analyse_window(std::span<const float> frames, uint32_t n, uint32_t vertices) {
-  const MatrixXd y = trajectories(frames, n, vertices);
-  MatrixXd cov = MatrixXd::Zero(y.rows(), y.rows());
-  cov.selfadjointView<Eigen::Lower>().rankUpdate(y);
+void Trajectories::resize(uint32_t frames, uint32_t vertex_count) {
+  n = frames;
+  vertices = vertex_count;
+  values.resize(size_t{3} * n * vertices);
+}
+
+void Trajectories::set_frames(uint32_t first, uint32_t count, std::span<const float> xyz) {
+  const size_t stride = 3 * size_t{vertices}, rows = 3 * size_t{n};
+  for (uint32_t v = 0; v < vertices; ++v) {
+    for (uint32_t a = 0; a < 3; ++a) {
+      double* y = values.data() + v * rows + size_t{a} * n + first;
+      const float* f = xyz.data() + 3 * size_t{v} + a;
+      for (uint32_t t = 0; t < count; ++t) y[t] = f[t * stride];
+    }
+  }
+}
+
+void Trajectories::get_frames(uint32_t first, uint32_t count, std::span<float> xyz) const {
+  const size_t stride = 3 * size_t{vertices}, rows = 3 * size_t{n};
+  for (uint32_t v = 0; v < vertices; ++v) {
+    for (uint32_t a = 0; a < 3; ++a) {
+      const double* y = values.data() + v * rows + size_t{a} * n + first;
+      float* f = xyz.data() + 3 * size_t{v} + a;
+      for (uint32_t t = 0; t < count; ++t) f[t * stride] = static_cast<float>(y[t]);
+    }
+  }
+}
+
+void KltScratch::reserve(uint32_t candidates, uint32_t vertices) {
+  const size_t size = size_t{candidates} * vertices;
+  if (coefficients.size() >= size) return;
+  // Freed before the larger one is allocated.
+  coefficients = {};
+  coefficients.resize(size);
+}
+
+uint32_t candidate_count(const WindowAnalysis& a, double step) {
+  uint32_t count = 0;
+  while (count < a.count && std::sqrt(a.energy[count] / a.vertices) >= kPrefilter * step) ++count;
+  return count;
+}
+
+WindowAnalysis analyse_window(const Trajectories& y, double keep_step) {
+  const Eigen::Map<const MatrixXd> ym = matrix(y);
+  const Index rows = ym.rows();
+  MatrixXd cov = MatrixXd::Zero(rows, rows);
+  cov.selfadjointView<Eigen::Lower>().rankUpdate(ym);
   Eigen::SelfAdjointEigenSolver<MatrixXd> eig(cov.selfadjointView<Eigen::Lower>());
+  cov.resize(0, 0);
   WindowAnalysis a;
-  a.n = n;
-  a.vertices = vertices;
-  const Index rows = y.rows();
+  a.n = y.n;
+  a.vertices = y.vertices;
   // Eigen sorts increasingly; the components with some energy, decreasingly.
   for (Index i = rows - 1; i >= 0; --i) {
     const double e = eig.eigenvalues()[i];
     if (!(e > 0.0)) break;
     a.energy.push_back(e);
-    const auto col = eig.eigenvectors().col(i);
-    a.vectors.insert(a.vectors.end(), col.data(), col.data() + rows);
   }
   a.count = static_cast<uint32_t>(a.energy.size());
+  a.stored = candidate_count(a, keep_step);
+  a.vectors.resize(size_t{a.stored} * static_cast<size_t>(rows));
+  for (uint32_t k = 0; k < a.stored; ++k) {
+    const auto col = eig.eigenvectors().col(rows - 1 - k);
+    std::copy(col.data(), col.data() + rows, a.vectors.begin() + static_cast<std::ptrdiff_t>(k * rows));
+  }
   return a;
 }
 
-CodedWindow code_window(const WindowAnalysis& a, std::span<const float> frames, uint32_t index, uint32_t first_frame,
-                        float step, const CodingGraph& graph, unsigned threads) {
+CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t index, uint32_t first_frame,
+                        float step, const CodingGraph& graph, KltScratch& scratch) {
   const double q = step;
   const uint32_t vertices = a.vertices;
-  uint32_t candidates = 0;
-  while (candidates < a.count && std::sqrt(a.energy[candidates] / vertices) >= kPrefilter * q) ++candidates;
+  const uint32_t candidates = candidate_count(a, q);
+  assert(candidates <= a.stored);
   WindowChunk chunk;
   chunk.index = index;
   chunk.first_frame = first_frame;
   chunk.frames = a.n;
   chunk.step = step;
   CodedWindow out;
-  out.recon.assign(size_t{a.n} * 3 * vertices, 0.0f);
   std::vector<uint8_t> basis_bytes;
   CodedFields fields;
   if (candidates > 0) {
-    const MatrixXd y = trajectories(frames, a.n, vertices);
+    const Eigen::Map<const MatrixXd> ym = matrix(y);
     Quantized qb = quantize_basis(a, candidates, q);
-    const MatrixXd bty = qb.b.transpose() * y;
-    const MatrixXd c_all = (qb.b.transpose() * qb.b).ldlt().solve(bty);
-    const std::vector<uint32_t> kept = choose_components(qb, y, c_all, step, graph);
-    // The kept components' basis, and the coefficients fitted to it.
+    scratch.reserve(candidates, vertices);
+    Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
+    // The candidates' least-squares coefficients, solved in place of B^T Y,
+    // which choose_components() turns into their dequantized values.
+    c.noalias() = qb.b.transpose() * ym;
+    c = (qb.b.transpose() * qb.b).ldlt().solve(c);
+    const std::vector<uint32_t> kept = choose_components(qb, ym, c, step, graph);
+    const Index k_count = static_cast<Index>(kept.size());
     QuantizedBasis basis;
     basis.rows = qb.basis.rows;
     basis.components = static_cast<uint32_t>(kept.size());
-    MatrixXd b(qb.b.rows(), static_cast<Index>(kept.size()));
-    MatrixXd kty(static_cast<Index>(kept.size()), y.cols());
-    for (size_t i = 0; i < kept.size(); ++i) {
-      const uint32_t k = kept[i];
-      basis.exponents.push_back(qb.basis.exponents[k]);
-      basis.orders.push_back(qb.basis.orders[k]);
-      basis.values.insert(basis.values.end(), qb.basis.values.begin() + size_t{k} * basis.rows,
-                          qb.basis.values.begin() + size_t{k + 1} * basis.rows);
-      b.col(static_cast<Index>(i)) = qb.b.col(k);
-      kty.row(static_cast<Index>(i)) = bty.row(k);
-    }
     if (!kept.empty()) {
-      const MatrixXd c = (b.transpose() * b).ldlt().solve(kty);
+      // The kept components' basis, and the coefficients fitted to it from
+      // the kept rows of B^T Y: the same product once more (the same values)
+      // rather than a second candidates x V matrix, its rows moved in place
+      // (each entry to an index no greater than its own, in increasing
+      // order: none is overwritten before it is read).
+      MatrixXd b(qb.b.rows(), k_count);
+      for (size_t i = 0; i < kept.size(); ++i) {
+        const uint32_t k = kept[i];
+        basis.exponents.push_back(qb.basis.exponents[k]);
+        basis.orders.push_back(qb.basis.orders[k]);
+        basis.values.insert(basis.values.end(), qb.basis.values.begin() + size_t{k} * basis.rows,
+                            qb.basis.values.begin() + size_t{k + 1} * basis.rows);
+        b.col(static_cast<Index>(i)) = qb.b.col(k);
+      }
+      c.noalias() = qb.b.transpose() * ym;
+      qb = Quantized{};
+      Eigen::Map<MatrixXd> kty(scratch.coefficients.data(), k_count, vertices);
+      for (Index v = 0; v < Index{vertices}; ++v) {
+        for (Index i = 0; i < k_count; ++i) kty(i, v) = c(kept[static_cast<size_t>(i)], v);
+      }
+      kty = (b.transpose() * b).ldlt().solve(kty);
       basis_bytes = encode_basis(basis);
-      fields = code_fields(c, step, graph);
-      const std::vector<float> bf = basis.dequantized();
-      const std::vector<float> cf = dequantize_coefficients(fields.values, basis.components, vertices, step);
-      synthesize_window(bf, cf, a.n, basis.components, vertices, out.recon.data(), threads);
+      fields = code_fields(kty, step, graph);
+      out.basis = basis.dequantized();
+      out.coefficients = dequantize_coefficients(fields.values, basis.components, vertices, step);
+      fields.values = {};
     }
     chunk.components = basis.components;
   }
@@ -235,6 +289,25 @@ CodedWindow code_window(const WindowAnalysis& a, std::span<const float> frames, 
   out.basis_bytes = basis_bytes.size();
   out.coefficient_bytes = fields.first.size() + fields.second.size();
   return out;
+}
+
+void reconstruct_frames(const CodedWindow& coded, uint32_t n, uint32_t vertices, uint32_t first, uint32_t count,
+                        float* out, unsigned threads) {
+  const uint32_t k_count = coded.components;
+  if (k_count == 0) {
+    std::fill_n(out, size_t{count} * 3 * vertices, 0.0f);
+    return;
+  }
+  // The basis rows of these frames: the synthesis of a window of `count`
+  // frames, each output value the same sum as in the whole window's.
+  std::vector<float> rows(size_t{3} * count * k_count);
+  for (uint32_t a = 0; a < 3; ++a) {
+    for (uint32_t t = 0; t < count; ++t) {
+      const float* from = coded.basis.data() + (size_t{a} * n + first + t) * k_count;
+      std::copy_n(from, k_count, rows.data() + (size_t{a} * count + t) * k_count);
+    }
+  }
+  synthesize_window(rows, coded.coefficients, count, k_count, vertices, out, threads);
 }
 
 }  // namespace meshseq::codec

@@ -21,23 +21,59 @@
 
 namespace meshseq::codec {
 
-// The eigenvectors of Y Y^T, Y the window's 3n x V trajectories (not
-// centred), by decreasing eigenvalue.
+// A window's trajectories Y (3n x V, column-major doubles, exactly the
+// frames' floats): Y(a n + t, v) = frame t, vertex v, axis a. The encoder's
+// one copy of the window's frames.
+struct Trajectories {
+  uint32_t n = 0, vertices = 0;
+  std::vector<double> values;
+
+  // Sized for n frames (keeps the capacity of a longer window).
+  void resize(uint32_t frames, uint32_t vertex_count);
+  // Frames [first, first + count) from or into `xyz` (count x 3V floats,
+  // frame-major).
+  void set_frames(uint32_t first, uint32_t count, std::span<const float> xyz);
+  void get_frames(uint32_t first, uint32_t count, std::span<float> xyz) const;
+};
+
+// The eigenvectors of Y Y^T (not centred), by decreasing eigenvalue: every
+// eigenvalue, and the leading `stored` vectors.
 struct WindowAnalysis {
   uint32_t n = 0, vertices = 0, count = 0;
-  std::vector<double> vectors;  // 3n x count, column-major
-  std::vector<double> energy;   // eigenvalues (squared singular values)
+  std::vector<double> energy;   // the count eigenvalues (squared singular values)
+  uint32_t stored = 0;          // vectors held (the first ones), at most count
+  std::vector<double> vectors;  // 3n x stored, column-major
 };
-// `frames`: n x 3V floats, frame-major.
-WindowAnalysis analyse_window(std::span<const float> frames, uint32_t n, uint32_t vertices);
+// The components code_window() tries at `step` (the leading ones).
+uint32_t candidate_count(const WindowAnalysis& analysis, double step);
+// Holds the vectors of the candidates at `keep_step` (0: all of them).
+// Deterministic: the same trajectories give the same analysis.
+WindowAnalysis analyse_window(const Trajectories& y, double keep_step);
 
+// A window coded; `basis` and `coefficients` are what its frames are
+// synthesized from (reconstruct_frames()).
 struct CodedWindow {
   std::vector<uint8_t> chunk;  // the framed 'G' chunk
-  std::vector<float> recon;    // n x 3V, exactly the decoder's frames
   uint32_t components = 0;
   uint64_t basis_bytes = 0, coefficient_bytes = 0;
+  std::vector<float> basis;         // 3n x components, row-major, dequantized
+  std::vector<float> coefficients;  // components x V, dequantized
 };
-CodedWindow code_window(const WindowAnalysis& analysis, std::span<const float> frames, uint32_t index,
-                        uint32_t first_frame, float step, const CodingGraph& graph, unsigned threads);
+// What code_window() keeps from one call to the next: the candidates'
+// coefficients (candidates x V doubles, its largest buffer), sized by the
+// most candidates a window has had, so that trials and windows do not
+// allocate it anew.
+struct KltScratch {
+  std::vector<double> coefficients;
+  // Room for `candidates` (more than that are allocated anew).
+  void reserve(uint32_t candidates, uint32_t vertices);
+};
+// `analysis` holds at least candidate_count(analysis, step) vectors.
+CodedWindow code_window(const WindowAnalysis& analysis, const Trajectories& y, uint32_t index, uint32_t first_frame,
+                        float step, const CodingGraph& graph, KltScratch& scratch);
+// Frames [first, first + count) of the window as the decoder has them, into
+// `out` (count x 3V floats, frame-major), on up to `threads` threads.
+void reconstruct_frames(const CodedWindow& coded, uint32_t n, uint32_t vertices, uint32_t first, uint32_t count,
+                        float* out, unsigned threads);
 
 }  // namespace meshseq::codec
