@@ -349,7 +349,7 @@ Status SequenceEncoder::code_windows() {
   min_step_ = std::max(max_abs * std::sqrt(3.0 * h_.gof_size) * 0x1p-25, 1e-30);
   float step = diagonal * static_cast<float>(std::exp2(-options_.quality));
   step = std::max(step, static_cast<float>(min_step_));
-  // The coefficient matrices for the most candidates of a window at the
+  // The coefficient matrix for the most candidates of a window at the
   // first step coded, before the first trial.
   const float first_step =
       search ? static_cast<float>(double{diagonal} *
