@@ -6,8 +6,9 @@
 #   bench/regenerate.sh [--only NAME,NAME] [--runs N]
 #
 # Sections, in this order (NAME: command; about how long on 2 cores):
-#   codec         bench/codec_bench.sh --runs N (timing; 2 min)
-#   memory        peak RSS of chicken's 400 frames against its first 200 (1 min)
+#   codec         bench/codec_bench.sh --runs N (timing; 2 min), and again with
+#                 MESHSEQ_BASELINE_BIN (an older build) where that is set
+#   memory        peak RSS of chicken's 400 frames against its first and last 200 (3 min)
 #   wasm          web/bench/run.sh 9 and the native decoder on one core (timing; 2 min)
 #   connectivity  build/bench/bench_connectivity --table-only (timing; 1 min)
 #   rate          bench/rate_control.sh sweep (15 min)
@@ -65,6 +66,15 @@ open(path, "w").write(head + begin + "\n" + os.environ["SECTION_TEXT"].strip("\n
 
 if wanted codec; then
   table=$(bench/codec_bench.sh --runs "$runs")
+  # MESHSEQ_BASELINE_BIN (with MESHSEQ_BASELINE_NAME, its commit): the same
+  # benchmark of an older build in the same run, for a comparison within one
+  # hour (this machine's speed varies between hours).
+  baseline=""
+  if [ -n "${MESHSEQ_BASELINE_BIN:-}" ]; then
+    baseline="The same benchmark in the same run with a build of commit ${MESHSEQ_BASELINE_NAME:-unknown} (its default profile codes the lifting):
+
+$(MESHSEQ_BIN=$MESHSEQ_BASELINE_BIN bench/codec_bench.sh --runs "$runs")"
+  fi
   section codec <<EOF
 Command:
 
@@ -73,56 +83,69 @@ Command:
 $(run_line)
 
 $table
+
+$baseline
 EOF
 fi
 
 if wanted memory; then
   work=$(mktemp -d)
-  # The first 200 frames of chicken.pc2 (the default profile's KLT codes both
-  # lengths in windows of 200 frames; its memory grows with the window): its 32-byte header with the frame
-  # count (bytes 28-31; the vertex count is at 16) rewritten, then 200 frames.
-  python3 - "$data/chicken/chicken.pc2" "$work/chicken200.pc2" <<'EOF'
+  # The first and the last 200 frames of chicken.pc2 (the default profile's
+  # KLT codes every input here in windows of 200 frames; its memory grows
+  # with the window and with the window's components, which the last 200
+  # frames have more of): its 32-byte header with the frame count (bytes
+  # 28-31; the vertex count is at 16) rewritten, then 200 frames.
+  python3 - "$data/chicken/chicken.pc2" "$work" <<'EOF'
 import struct, sys
-src, dst = sys.argv[1], sys.argv[2]
+src, out = sys.argv[1], sys.argv[2]
 with open(src, "rb") as f:
     head = bytearray(f.read(32))
     vertices = struct.unpack_from("<i", head, 16)[0]
     struct.pack_into("<i", head, 28, 200)
-    body = f.read(200 * vertices * 12)
-with open(dst, "wb") as f:
-    f.write(head + body)
+    first = f.read(200 * vertices * 12)
+    last = f.read(200 * vertices * 12)
+for name, body in (("first200", first), ("last200", last)):
+    with open(f"{out}/{name}.pc2", "wb") as g:
+        g.write(head + body)
 EOF
-  # peak CMD...: the peak RSS of CMD in KB; stops the script if CMD fails.
+  # peak CMD...: the median over 5 runs of CMD's peak RSS in KB (it varies by
+  # a few hundred KB with the threads' timing); stops the script if CMD fails.
   peak() {
-    /usr/bin/time -f %M -o "$work/rss" "$@" >/dev/null 2>"$work/err" || { cat "$work/err" >&2; exit 1; }
-    tail -1 "$work/rss"
+    local runs=()
+    for _ in 1 2 3 4 5; do
+      rm -f "$work/out.pc2"
+      /usr/bin/time -f %M -o "$work/rss" "$@" >/dev/null 2>"$work/err" || { cat "$work/err" >&2; exit 1; }
+      runs+=("$(tail -1 "$work/rss")")
+    done
+    printf '%s\n' "${runs[@]}" | sort -n | sed -n 3p
   }
   rows=""
-  declare -a enc dec
+  declare -A enc dec
   for p in default paper; do
-    for n in 400 200; do
+    for n in all first200 last200; do
       pc2=$data/chicken/chicken.pc2
-      [ "$n" = 200 ] && pc2=$work/chicken200.pc2
-      enc[n]=$(peak "$build/tools/meshseq" encode -i "$pc2" --mesh "$data/chicken/chicken.obj" -o "$work/c$n.msq" \
+      [ "$n" != all ] && pc2=$work/$n.pc2
+      enc[$n]=$(peak "$build/tools/meshseq" encode -i "$pc2" --mesh "$data/chicken/chicken.obj" -o "$work/c$n.msq" \
         -y --kg 0.2 --profile "$p")
-      rm -f "$work/c$n.pc2"
-      dec[n]=$(peak "$build/tools/meshseq" decode -i "$work/c$n.msq" -o "$work/c$n.pc2")
+      dec[$n]=$(peak "$build/tools/meshseq" decode -i "$work/c$n.msq" -o "$work/out.pc2")
     done
-    rows+=$(awk -v p="$p" -v a="${enc[400]}" -v b="${enc[200]}" -v c="${dec[400]}" -v d="${dec[200]}" 'BEGIN {
-      printf "| encode, %s profile | %d KB | %d KB | %.3f |\n| decode, %s profile | %d KB | %d KB | %.3f |\n",
-        p, a, b, a / b, p, c, d, c / d }')$'\n'
+    rows+=$(awk -v p="$p" -v a="${enc[all]}" -v b="${enc[first200]}" -v c="${enc[last200]}" \
+      -v d="${dec[all]}" -v e="${dec[first200]}" -v f="${dec[last200]}" 'BEGIN {
+      printf "| encode, %s profile | %d KB | %d KB | %.3f | %d KB | %.3f |\n", p, a, b, a / b, c, a / c
+      printf "| decode, %s profile | %d KB | %d KB | %.3f | %d KB | %.3f |\n", p, d, e, d / e, f, d / f }')$'\n'
   done
   rm -rf "$work"
   section memory <<EOF
 Command (in bench/regenerate.sh): \`/usr/bin/time -f %M meshseq encode -i chicken.pc2 --mesh chicken.obj -o c.msq
---kg 0.2 --profile P\`, then \`meshseq decode -i c.msq -o c.pc2\`; the 200-frame input is the first 200
-frames of chicken.pc2 (its header's frame count rewritten). Paper profile: GOFs of 32 frames; default
-profile (trajectory KLT): windows of 200 frames at both lengths.
+--kg 0.2 --profile P\`, then \`meshseq decode -i c.msq -o c.pc2\`, the median of 5 runs; the 200-frame
+inputs are the first and the last 200 frames of chicken.pc2 (its header's frame count rewritten).
+Paper profile: GOFs of 32 frames; default profile (trajectory KLT): windows of 200 frames at every
+length (the 400 frames' first window is the first 200 frames', its second the last 200's).
 
 $(run_line)
 
-| | 400 frames | 200 frames | ratio |
-| --- | ---: | ---: | ---: |
+| | 400 frames | first 200 | ratio | last 200 | ratio |
+| --- | ---: | ---: | ---: | ---: | ---: |
 $rows
 EOF
 fi
