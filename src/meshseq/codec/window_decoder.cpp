@@ -149,10 +149,12 @@ void WindowDecoder::start_ahead(uint32_t g, uint32_t b) {
   if (g + 1 >= file_.header.gof_count() || (next_fields_ && next_fields_->window == g + 1)) return;
   if (next_fields_) next_fields_->finish();
   next_fields_.reset();
-  // Every block of window g is made: its fields go before the next window's
-  // come (a reader going back decodes them again), so that one window's
-  // fields are held at a time.
+  // Every block of window g is made: its fields and the spare block's
+  // buffer go before the next window's streams are decoded (a reader going
+  // back decodes them again), so that what is held at any time is one
+  // window's fields and decoding, and two blocks only once it synthesizes.
   fields_.reset();
+  if (ahead_) ahead_->data = HugeBuffer<float>();
   // A failure is reported when the window is asked for (it is decoded again then).
   auto next = start_fields(g + 1, true);
   if (next.ok()) next_fields_ = std::move(*next);

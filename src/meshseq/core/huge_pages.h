@@ -18,9 +18,10 @@ namespace meshseq {
 
 namespace detail {
 // At least `bytes` (rounded up to 2 MB at and above kHugeFrom), aligned and
-// advised; null when out of memory. Released with huge_free().
+// advised; null when out of memory. Released with huge_free(), given the
+// same `bytes`.
 void* huge_alloc(size_t bytes);
-void huge_free(void* p) noexcept;
+void huge_free(void* p, size_t bytes) noexcept;
 }  // namespace detail
 
 template <typename T>
@@ -35,7 +36,7 @@ struct HugePageAllocator {
     if (!p) throw std::bad_alloc();
     return static_cast<T*>(p);
   }
-  void deallocate(T* p, size_t) noexcept { detail::huge_free(p); }
+  void deallocate(T* p, size_t n) noexcept { detail::huge_free(p, n * sizeof(T)); }
   template <typename U>
   bool operator==(const HugePageAllocator<U>&) const {
     return true;
