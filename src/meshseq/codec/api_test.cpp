@@ -177,11 +177,15 @@ TEST(PublicApi, KltFileDecodesInBlocksAsTheEncoderReconstructed) {
       ASSERT_TRUE(block.ok());
       EXPECT_TRUE(same_bits(*block, recon_frames(first, static_cast<uint32_t>(block->size() / stride))));
     }
-    // Frame by frame after seeks.
+    // Frame by frame in order, then after seeks.
     std::vector<uint32_t> seeks(45);
     for (uint32_t k = 0; k < 45; ++k) seeks[k] = k;
-    std::shuffle(seeks.begin(), seeks.end(), std::mt19937(threads));
     std::vector<float> frame(stride);
+    for (uint32_t k : seeks) {
+      ASSERT_TRUE(decoder->read_frame(k, frame).ok());
+      ASSERT_TRUE(same_bits(frame, recon_frames(k, 1))) << k;
+    }
+    std::shuffle(seeks.begin(), seeks.end(), std::mt19937(threads));
     for (uint32_t k : seeks) {
       ASSERT_TRUE(decoder->read_frame(k, frame).ok());
       ASSERT_TRUE(same_bits(frame, recon_frames(k, 1))) << k;

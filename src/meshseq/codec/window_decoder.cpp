@@ -17,6 +17,17 @@ constexpr size_t kBlockFloats = size_t{1} << 19;
 // Parts of a synthesis (vertex ranges of whole tiles) that threads share.
 constexpr uint32_t kSynthesisParts = 8;
 
+// Frames [first, last) of `f` into `out`, in parts of whole tiles of vertices.
+std::shared_ptr<SharedJob> synthesis_job(const WindowFields& f, uint32_t first, uint32_t last, float* out) {
+  const uint32_t tiles = (f.vertices + kSynthesisTile - 1) / kSynthesisTile;
+  const uint32_t parts = std::max(1u, std::min(tiles, kSynthesisParts));
+  return std::make_shared<SharedJob>(parts, [&f, first, last, out, tiles, parts](uint32_t i) {
+    const uint32_t begin = std::min(f.vertices, tiles * i / parts * kSynthesisTile);
+    const uint32_t end = std::min(f.vertices, tiles * (i + 1) / parts * kSynthesisTile);
+    f.synthesize(first, last, begin, end, out);
+  });
+}
+
 }  // namespace
 
 struct WindowDecoder::Fields {
@@ -118,14 +129,7 @@ void WindowDecoder::start_block(Block& block, uint32_t b, bool ahead) {
   block.first = b * block_frames_;
   block.frames = std::min(block_frames_, f.frames - block.first);
   block.data.resize(size_t{block.frames} * file_.stride());
-  const uint32_t tiles = (f.vertices + kSynthesisTile - 1) / kSynthesisTile;
-  const uint32_t parts = std::max(1u, std::min(tiles, kSynthesisParts));
-  Block* out = &block;
-  block.job = std::make_shared<SharedJob>(parts, [&f, out, tiles, parts](uint32_t i) {
-    const uint32_t begin = std::min(f.vertices, tiles * i / parts * kSynthesisTile);
-    const uint32_t end = std::min(f.vertices, tiles * (i + 1) / parts * kSynthesisTile);
-    f.synthesize(out->first, out->first + out->frames, begin, end, out->data.data());
-  });
+  block.job = synthesis_job(f, block.first, block.first + block.frames, block.data.data());
   submit(block.job, ahead);
   if (!ahead) block.job->finish();
 }
@@ -139,7 +143,9 @@ void WindowDecoder::settle() {
 }
 
 void WindowDecoder::start_ahead(uint32_t g, uint32_t b) {
-  if (!pool_) return;  // one thread: everything is made when asked for
+  // One thread: everything is made when asked for. Without fields the
+  // window's blocks are all made and the next window's decoding has started.
+  if (!pool_ || !fields_) return;
   const WindowFields& f = fields_->decoding->fields;
   if (b + 1 < (f.frames + block_frames_ - 1) / block_frames_) {
     if (!ahead_) ahead_ = std::make_unique<Block>();
@@ -163,7 +169,9 @@ void WindowDecoder::start_ahead(uint32_t g, uint32_t b) {
 StatusOr<std::span<const float>> WindowDecoder::read_block(uint32_t index, uint32_t* first) {
   const uint32_t g = index / file_.header.gof_size;
   const uint32_t b = (index - g * file_.header.gof_size) / block_frames_;
-  if (ahead_ && ahead_->window == g && ahead_->index == b) {
+  if (block_ && block_->window == g && block_->index == b) {
+    // Frames of the block handed out last (a reader frame by frame).
+  } else if (ahead_ && ahead_->window == g && ahead_->index == b) {
     ahead_->job->finish();
     ahead_->job.reset();
     std::swap(block_, ahead_);
@@ -175,7 +183,7 @@ StatusOr<std::span<const float>> WindowDecoder::read_block(uint32_t index, uint3
     start_block(*block_, b, false);
     block_->job.reset();
   }
-  start_ahead(g, b);
+  if (!ahead_ || ahead_->window == UINT32_MAX) start_ahead(g, b);  // else b + 1 is under way
   *first = g * file_.header.gof_size + block_->first;
   return std::span<const float>(block_->data).first(size_t{block_->frames} * file_.stride());
 }
@@ -184,14 +192,7 @@ Status WindowDecoder::decode_window(uint32_t g, HugeVector<float>& frames) {
   settle();
   MESHSEQ_ASSIGN_OR_RETURN(const WindowFields* f, fields_for(g));
   frames.resize(size_t{f->frames} * file_.stride());
-  const uint32_t tiles = (f->vertices + kSynthesisTile - 1) / kSynthesisTile;
-  const uint32_t parts = std::max(1u, std::min(tiles, kSynthesisParts));
-  float* out = frames.data();
-  auto job = std::make_shared<SharedJob>(parts, [f, out, tiles, parts](uint32_t i) {
-    const uint32_t begin = std::min(f->vertices, tiles * i / parts * kSynthesisTile);
-    const uint32_t end = std::min(f->vertices, tiles * (i + 1) / parts * kSynthesisTile);
-    f->synthesize(0, f->frames, begin, end, out);
-  });
+  auto job = synthesis_job(*f, 0, f->frames, frames.data());
   submit(job, false);
   job->finish();
   return {};
