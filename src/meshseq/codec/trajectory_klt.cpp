@@ -224,6 +224,13 @@ void synthesize_frames(const float* basis, const float* coefficients, size_t str
                        uint32_t vertices, uint32_t first, uint32_t last, uint32_t vertex_begin, uint32_t vertex_end,
                        float* out) {
   const size_t frame_stride = 3 * size_t{vertices};
+  if (components == 0) {  // a window without components is zero (and its fields are empty)
+    for (uint32_t t = first; t < last; ++t) {
+      float* o = out + (t - first) * frame_stride;
+      std::fill(o + 3 * size_t{vertex_begin}, o + 3 * size_t{vertex_end}, 0.0f);
+    }
+    return;
+  }
   for (uint32_t v0 = vertex_begin; v0 < vertex_end; v0 += kSynthesisTile) {
     const uint32_t width = std::min(kSynthesisTile, vertex_end - v0);
     for (uint32_t t = first; t < last; ++t) {
