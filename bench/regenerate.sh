@@ -9,6 +9,7 @@
 #   codec         bench/codec_bench.sh --runs N (timing; 2 min), and again with
 #                 MESHSEQ_BASELINE_BIN (an older build) where that is set
 #   memory        peak RSS of chicken's 400 frames against its first and last 200 (3 min)
+#   latency       build/bench/bench_latency: open to the first frame, seeks (timing; 1 min)
 #   wasm          web/bench/run.sh 9 and the native decoder on one core (timing; 2 min)
 #   connectivity  build/bench/bench_connectivity --table-only (timing; 1 min)
 #   rate          bench/rate_control.sh sweep (15 min)
@@ -21,7 +22,7 @@
 # The work tree should be clean: the sections name the commit they measured.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-only=codec,memory,wasm,connectivity,rate,uniform,rd
+only=codec,memory,latency,wasm,connectivity,rate,uniform,rd
 runs=5
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -147,6 +148,31 @@ $(run_line)
 | | 400 frames | first 200 | ratio | last 200 | ratio |
 | --- | ---: | ---: | ---: | ---: | ---: |
 $rows
+EOF
+fi
+
+if wanted latency; then
+  work=$(mktemp -d)
+  files=()
+  for s in chicken samba; do
+    for c in "klt:" "lifting:--transform lifting" "paper:--profile paper"; do
+      name=${c%%:*}
+      # shellcheck disable=SC2086 # the options are words
+      "$build/tools/meshseq" encode -i "$data/$s/$s.pc2" --mesh "$data/$s/$s.obj" -o "$work/$s-$name.msq" -y \
+        --kg 0.2 ${c#*:} >/dev/null
+      files+=("$work/$s-$name.msq")
+    done
+  done
+  table=$("$build/bench/bench_latency" --runs 5 "${files[@]}")
+  rm -rf "$work"
+  section latency <<EOF
+Command (in bench/regenerate.sh): \`meshseq encode -i NAME.pc2 --mesh NAME.obj -o NAME-C.msq --kg 0.2\` with
+C = klt (the default profile), lifting (\`--transform lifting\`), paper (\`--profile paper\`), then
+\`build/bench/bench_latency --runs 5 FILES\`.
+
+$(run_line)
+
+$table
 EOF
 fi
 
