@@ -41,7 +41,7 @@ done
 [ -f "$out/msq_wasm.js" ] || stale=1
 if [ "$stale" = 1 ]; then
   # Same floating-point rules as the native build: IEEE float, no contraction.
-  em++ -std=c++20 -O3 -DNDEBUG -ffp-contract=off -fno-fast-math \
+  em++ -std=c++20 -O3 -DNDEBUG -ffp-contract=off -fno-fast-math -msimd128 \
     -Wall -Wextra -Wpedantic \
     -Iinclude -I"$build/include" \
     web/wasm/msq_wasm.cpp "$lib" -o "$out/msq_wasm.js" \

@@ -18,6 +18,6 @@ endif()
 include("${EMSCRIPTEN_ROOT_PATH}/cmake/Modules/Platform/Emscripten.cmake")
 
 # -Wshadow=local (root CMakeLists.txt) is a GCC option that clang does not know.
-set(CMAKE_C_FLAGS_INIT "-ffp-contract=off -fno-fast-math -Wno-unknown-warning-option")
-set(CMAKE_CXX_FLAGS_INIT "-ffp-contract=off -fno-fast-math -Wno-unknown-warning-option")
+set(CMAKE_C_FLAGS_INIT "-ffp-contract=off -fno-fast-math -msimd128 -Wno-unknown-warning-option")
+set(CMAKE_CXX_FLAGS_INIT "-ffp-contract=off -fno-fast-math -msimd128 -Wno-unknown-warning-option")
 set(fmt_DIR "${CMAKE_CURRENT_LIST_DIR}/fmt" CACHE PATH "fmt for the WASM build (headers copied from the host)")
