@@ -5,6 +5,11 @@
 # --quality, decode the first file to PC2, time each with GNU time (the whole
 # process: reading the input, writing the output), and print a Markdown table.
 #   bench/codec_bench.sh [--kg E] [--quality Q] [--runs N] [SEQ...]   (default: chicken samba)
+# Where build/bench/rd/rd_baselines is built (the RD benchmark's Draco
+# coder), a second table gives Draco 1.5 per frame's decode in the same run
+# (level 7, 10 position bits: KG 0.13-0.17 % on the test sequences, the
+# nearest to 0.2 % that is not coarser; file in, PC2 out, as meshseq's) and
+# meshseq's default profile's decode throughput against it.
 # SEQ names a folder of ../shared/data (NAME/NAME.pc2 + NAME.obj). The best
 # of N runs (default 3) is kept; memory is the peak resident set size.
 set -euo pipefail
@@ -23,6 +28,8 @@ while [ $# -gt 0 ]; do
 done
 [ ${#seqs[@]} -gt 0 ] || seqs=(chicken samba)
 bin=${MESHSEQ_BIN:-build/tools/meshseq}
+baselines=${MESHSEQ_RD_BASELINES:-build/bench/rd/rd_baselines}
+declare -A default_decode
 data=${MESHSEQ_DATA_DIR:-../shared/data}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -67,5 +74,26 @@ for s in "${seqs[@]}"; do
     read -r bpvf kgv < <(python3 -c 'import json,sys; j=json.load(open(sys.argv[1])); print("%.3f %.3f" % (j["bpvf"], j["kg_error_percent"]))' "$work/r.json")
     awk -v s="$s" -v p="$p" -v b="$bpvf" -v k="$kgv" -v es="$es" -v qs="$qs" -v em="$em" -v ds="$ds" -v dm="$dm" -v vf="$vf" \
       'BEGIN { printf "| %s | %s | %s | %s | %.2f | %.1f | %.1f | %.0f | %.3f | %.1f | %.0f |\n", s, p, b, k, es, vf/es/1e6, vf/qs/1e6, em/1024, ds, vf/ds/1e6, dm/1024 }'
+    [ "$p" = default ] && default_decode[$s]=$ds
   done
+done
+[ -x "$baselines" ] || exit 0
+echo
+echo "| sequence | Draco bpvf | Draco KG % | Draco decode s | Draco decode Mvf/s | meshseq default / Draco decode |"
+echo "| --- | --- | --- | --- | --- | --- |"
+for s in "${seqs[@]}"; do
+  pc2=$data/$s/$s.pc2
+  obj=$data/$s/$s.obj
+  vf=$("$bin" info -i "$pc2" --mesh "$obj" --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["vertices"]*j["frames"])')
+  "$baselines" draco encode -i "$pc2" --mesh "$obj" -o "$work/d.drc" --qp 10 >/dev/null
+  "$baselines" draco ids -i "$pc2" --mesh "$obj" -o "$work/d.drc.ids" --qp 10 >/dev/null
+  read -r dd _ < <(FRESH="$work/d.pc2" best_of "$runs" "$baselines" draco decode -i "$work/d.drc" --ids "$work/d.drc.ids" -o "$work/d.pc2")
+  "$baselines" draco decode -i "$work/d.drc" --ids "$work/d.drc.ids" -o "$work/d.pc2" >/dev/null
+  read -r bpvf kgv < <("$bin" eval -i "$pc2" -t "$work/d.pc2" --mesh "$obj" --json | python3 -c '
+import json, os, sys
+j = json.load(sys.stdin)
+print("%.3f %.3f" % (8.0 * os.path.getsize(sys.argv[1]) / (j["vertices"] * j["frames"]), j["kg_error_percent"]))' "$work/d.drc")
+  rm -f "$work/d.pc2"
+  awk -v s="$s" -v b="$bpvf" -v k="$kgv" -v dd="$dd" -v md="${default_decode[$s]}" -v vf="$vf" \
+    'BEGIN { printf "| %s | %s | %s | %.3f | %.1f | %.1fx |\n", s, b, k, dd, vf/dd/1e6, dd/md }'
 done

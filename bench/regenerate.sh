@@ -6,7 +6,7 @@
 #   bench/regenerate.sh [--only NAME,NAME] [--runs N]
 #
 # Sections, in this order (NAME: command; about how long on 2 cores):
-#   codec         bench/codec_bench.sh --runs N (timing; 2 min), and again with
+#   codec         bench/codec_bench.sh --runs N, the four sequences (timing; 4 min), and again with
 #                 MESHSEQ_BASELINE_BIN (an older build) where that is set
 #   memory        peak RSS of chicken's 400 frames against its first and last 200 (3 min)
 #   latency       build/bench/bench_latency: open to the first frame, seeks (timing; 1 min)
@@ -66,7 +66,8 @@ open(path, "w").write(head + begin + "\n" + os.environ["SECTION_TEXT"].strip("\n
 }
 
 if wanted codec; then
-  table=$(bench/codec_bench.sh --runs "$runs")
+  seqs=(chicken cow horse-gallop samba)
+  table=$(bench/codec_bench.sh --runs "$runs" "${seqs[@]}")
   # MESHSEQ_BASELINE_BIN (with MESHSEQ_BASELINE_NAME, its commit): the same
   # benchmark of an older build in the same run, for a comparison within one
   # hour (this machine's speed varies between hours).
@@ -74,12 +75,12 @@ if wanted codec; then
   if [ -n "${MESHSEQ_BASELINE_BIN:-}" ]; then
     baseline="The same benchmark in the same run with a build of commit ${MESHSEQ_BASELINE_NAME:-unknown} (its default profile codes the lifting):
 
-$(MESHSEQ_BIN=$MESHSEQ_BASELINE_BIN bench/codec_bench.sh --runs "$runs")"
+$(MESHSEQ_BIN=$MESHSEQ_BASELINE_BIN bench/codec_bench.sh --runs "$runs" "${seqs[@]}")"
   fi
   section codec <<EOF
 Command:
 
-    bench/codec_bench.sh --runs $runs
+    bench/codec_bench.sh --runs $runs ${seqs[*]}
 
 $(run_line)
 
