@@ -136,6 +136,12 @@ TEST(PublicApi, KltFileDecodesInBlocksAsTheEncoderReconstructed) {
   std::vector<float> recon;
   auto result = encode(r.info, r.positions, r.faces, o, &bytes, &recon);
   ASSERT_TRUE(result.ok()) << result.status().message();
+  // The encoder's threads do not change the file.
+  EncodeOptions one_thread = o;
+  one_thread.threads = 1;
+  std::vector<uint8_t> bytes_one_thread;
+  ASSERT_TRUE(encode(r.info, r.positions, r.faces, one_thread, &bytes_one_thread, nullptr).ok());
+  EXPECT_EQ(bytes_one_thread, bytes);
   const size_t stride = r.info.floats_per_frame();
   auto recon_frames = [&](uint32_t first, uint32_t count) {
     return std::span<const float>(recon).subspan(first * stride, count * stride);

@@ -382,7 +382,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float s
       analysis = WindowAnalysis{};
       analysis = analyse_window(window_, step / kKltKeepFactor);
     }
-    CodedWindow coded = code_window(analysis, window_, w, w * h_.gof_size, step, graph_, scratch_);
+    CodedWindow coded = code_window(analysis, window_, w, w * h_.gof_size, step, graph_, scratch_, options_.threads);
     offsets.push_back(bytes);
     bytes += coded.chunk.size();
     for (uint32_t t0 = 0; t0 < n; t0 += chunk_frames) {

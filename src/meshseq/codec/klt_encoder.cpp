@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 #include "meshseq/codec/quantization.h"
 #include "meshseq/codec/spatial_quantizer.h"
+#include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {
 namespace {
@@ -69,7 +71,7 @@ struct CodedFields {
   uint32_t first_stream = 0;
 };
 
-CodedFields code_fields(const Coefficients& c, float q, const CodingGraph& graph) {
+CodedFields code_fields(const Coefficients& c, float q, const CodingGraph& graph, unsigned threads) {
   const uint32_t k_count = static_cast<uint32_t>(c.rows()), vertices = static_cast<uint32_t>(c.cols());
   const uint32_t m_count = (k_count + 2) / 3;
   const size_t stride = 3 * size_t{vertices};
@@ -86,14 +88,24 @@ CodedFields code_fields(const Coefficients& c, float q, const CodingGraph& graph
       coefficient_spatial_frames(out.values, predictors, 0, out.first_stream, vertices, input.data(), q);
   const std::vector<SpatialFrame> b =
       coefficient_spatial_frames(out.values, predictors, out.first_stream, m_count, vertices, input.data(), q);
+  // The two streams hold their own frames (values, predictors, references):
+  // coded on two threads, the same bytes as one after the other.
+  std::vector<std::function<bool()>> tasks;
   if (!a.empty()) {
-    spatial_quantize(a, graph, true);
-    out.first = encode_spatial(a, graph, true);
+    tasks.emplace_back([&] {
+      spatial_quantize(a, graph, true);
+      out.first = encode_spatial(a, graph, true);
+      return true;
+    });
   }
   if (!b.empty()) {
-    spatial_quantize(b, graph, false);
-    out.second = encode_spatial(b, graph, false);
+    tasks.emplace_back([&] {
+      spatial_quantize(b, graph, false);
+      out.second = encode_spatial(b, graph, false);
+      return true;
+    });
   }
+  run_all(tasks, {}, threads);
   return out;
 }
 
@@ -122,21 +134,33 @@ double code_alone(const Coefficients& c, Index k, float q, const CodingGraph& gr
 // `c` (the candidates' coefficients) becomes their dequantized values, each
 // row coded alone.
 std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<const MatrixXd>& y,
-                                        Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph) {
+                                        Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph, unsigned threads) {
   const Index k_count = c.rows();
   std::vector<double> bits(static_cast<size_t>(k_count));
-  for (Index k = 0; k < k_count; ++k) {
-    VectorXd row;
-    bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
-    c.row(k) = row.transpose();
-    QuantizedBasis one;
-    one.rows = qb.basis.rows;
-    one.components = 1;
-    one.exponents = {0};
-    one.orders = {qb.basis.orders[static_cast<size_t>(k)]};
-    one.values.assign(qb.basis.values.begin() + k * qb.basis.rows, qb.basis.values.begin() + (k + 1) * qb.basis.rows);
-    bits[static_cast<size_t>(k)] += 8.0 * static_cast<double>(encode_basis(one).size()) + kComponentSideBits;
+  // Each candidate coded alone, independently: interleaved over the
+  // threads (a task takes every `tasks.size()`-th, so that the costlier
+  // leading components spread), each writing its own row and count.
+  std::vector<std::function<bool()>> tasks;
+  const Index stride = std::max<Index>(1, std::min<Index>(k_count, threads == 0 ? 2 : threads));
+  for (Index first = 0; first < stride; ++first) {
+    tasks.emplace_back([&, first] {
+      for (Index k = first; k < k_count; k += stride) {
+        VectorXd row;
+        bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
+        c.row(k) = row.transpose();
+        QuantizedBasis one;
+        one.rows = qb.basis.rows;
+        one.components = 1;
+        one.exponents = {0};
+        one.orders = {qb.basis.orders[static_cast<size_t>(k)]};
+        one.values.assign(qb.basis.values.begin() + k * qb.basis.rows,
+                          qb.basis.values.begin() + (k + 1) * qb.basis.rows);
+        bits[static_cast<size_t>(k)] += 8.0 * static_cast<double>(encode_basis(one).size()) + kComponentSideBits;
+      }
+      return true;
+    });
   }
+  run_all(tasks, {}, threads);
   // The squared error that dropping component k adds to the reconstruction
   // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2.
   const Eigen::Map<MatrixXd>& cq = c;
@@ -223,7 +247,7 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step) {
 }
 
 CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t index, uint32_t first_frame,
-                        float step, const CodingGraph& graph, KltScratch& scratch) {
+                        float step, const CodingGraph& graph, KltScratch& scratch, unsigned threads) {
   const double q = step;
   const uint32_t vertices = a.vertices;
   const uint32_t candidates = candidate_count(a, q);
@@ -245,7 +269,7 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     // which choose_components() turns into their dequantized values.
     c.noalias() = qb.b.transpose() * ym;
     c = (qb.b.transpose() * qb.b).ldlt().solve(c);
-    const std::vector<uint32_t> kept = choose_components(qb, ym, c, step, graph);
+    const std::vector<uint32_t> kept = choose_components(qb, ym, c, step, graph, threads);
     const Index k_count = static_cast<Index>(kept.size());
     QuantizedBasis basis;
     basis.rows = qb.basis.rows;
@@ -273,7 +297,7 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
       }
       kty = (b.transpose() * b).ldlt().solve(kty);
       basis_bytes = encode_basis(basis);
-      fields = code_fields(kty, step, graph);
+      fields = code_fields(kty, step, graph, threads);
       out.basis = basis.dequantized();
       out.coefficients = dequantize_coefficients(fields.values, basis.components, vertices, step);
       fields.values = {};

@@ -68,9 +68,10 @@ struct KltScratch {
   // Room for `candidates` (more than that are allocated anew).
   void reserve(uint32_t candidates, uint32_t vertices);
 };
-// `analysis` holds at least candidate_count(analysis, step) vectors.
+// `analysis` holds at least candidate_count(analysis, step) vectors. On up
+// to `threads` threads (0: one per core), the same bytes on any number.
 CodedWindow code_window(const WindowAnalysis& analysis, const Trajectories& y, uint32_t index, uint32_t first_frame,
-                        float step, const CodingGraph& graph, KltScratch& scratch);
+                        float step, const CodingGraph& graph, KltScratch& scratch, unsigned threads);
 // Frames [first, first + count) of the window as the decoder has them, into
 // `out` (count x 3V floats, frame-major), on up to `threads` threads.
 void reconstruct_frames(const CodedWindow& coded, uint32_t n, uint32_t vertices, uint32_t first, uint32_t count,
