@@ -37,6 +37,7 @@ double median(std::vector<double> v) {
 }
 
 struct Figures {
+  uint32_t frames = 0;
   double open = 0, first = 0, seek_median = 0, seek_max = 0;
 };
 
@@ -47,6 +48,7 @@ Figures measure_once(const std::string& path, uint32_t seeks) {
   if (!decoder.ok()) fail(decoder.status().message());
   f.open = ms_since(t0);
   const meshseq::SequenceInfo& info = decoder->info();
+  f.frames = info.frame_count;
   std::vector<float> frame(info.floats_per_frame());
   if (auto s = decoder->read_frame(0, frame); !s.ok()) fail(s.message());
   f.first = ms_since(t0);
@@ -98,8 +100,8 @@ int main(int argc, char** argv) {
       first.push_back(f.first);
       seek_median.push_back(f.seek_median);
       seek_max.push_back(f.seek_max);
+      frames = f.frames;
     }
-    if (auto d = meshseq::Decoder::open_file(path); d.ok()) frames = d->info().frame_count;
     const size_t slash = path.find_last_of('/');
     std::printf("| %s | %u | %.2f | %.2f | %.2f | %.2f |\n",
                 path.substr(slash == std::string::npos ? 0 : slash + 1).c_str(), frames, median(open), median(first),

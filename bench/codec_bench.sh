@@ -61,12 +61,17 @@ best_of() {
   echo "$best $rss"
 }
 
+# vertex_frames PC2 OBJ: vertices x frames of the sequence.
+vertex_frames() {
+  "$bin" info -i "$1" --mesh "$2" --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["vertices"]*j["frames"])'
+}
+
 echo "| sequence | profile | bpvf | KG % | encode --kg s | encode --kg Mvf/s | encode --quality $quality Mvf/s | encode MiB | decode s | decode Mvf/s | decode MiB |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for s in "${seqs[@]}"; do
   pc2=$data/$s/$s.pc2
   obj=$data/$s/$s.obj
-  vf=$("$bin" info -i "$pc2" --mesh "$obj" --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["vertices"]*j["frames"])')
+  vf=$(vertex_frames "$pc2" "$obj")
   for p in default paper; do
     read -r es em < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/x.msq" -y --kg "$kg" --profile "$p" -r "$work/r.json")
     read -r qs _ < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/q.msq" -y --quality "$quality" --profile "$p")
@@ -84,7 +89,7 @@ echo "| --- | --- | --- | --- | --- | --- |"
 for s in "${seqs[@]}"; do
   pc2=$data/$s/$s.pc2
   obj=$data/$s/$s.obj
-  vf=$("$bin" info -i "$pc2" --mesh "$obj" --json | python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["vertices"]*j["frames"])')
+  vf=$(vertex_frames "$pc2" "$obj")
   "$baselines" draco encode -i "$pc2" --mesh "$obj" -o "$work/d.drc" --qp 10 >/dev/null
   "$baselines" draco ids -i "$pc2" --mesh "$obj" -o "$work/d.drc.ids" --qp 10 >/dev/null
   read -r dd _ < <(FRESH="$work/d.pc2" best_of "$runs" "$baselines" draco decode -i "$work/d.drc" --ids "$work/d.drc.ids" -o "$work/d.pc2")

@@ -107,6 +107,11 @@ Status Decoder::Impl::prepare_first_frame(uint32_t g) {
   return {};
 }
 
+codec::WindowDecoder& Decoder::Impl::window_decoder() {
+  if (!windows_) windows_ = std::make_unique<WindowDecoder>(file_, limits_.threads);
+  return *windows_;
+}
+
 template <typename T>
 T Decoder::Impl::forget_after_out_of_memory(T result) {
   if (!result.ok() && result.status().code() == StatusCode::kOutOfMemory) {
@@ -137,8 +142,7 @@ StatusOr<std::span<const float>> Decoder::Impl::decode_gof_unguarded(uint32_t g)
   if (file_.header.transform == Transform::kKlt) {
     if (current_ != int64_t{g}) {
       current_ = -1;
-      if (!windows_) windows_ = std::make_unique<WindowDecoder>(file_, limits_.threads);
-      MESHSEQ_RETURN_IF_ERROR(windows_->decode_window(g, frames_));
+      MESHSEQ_RETURN_IF_ERROR(window_decoder().decode_window(g, frames_));
       current_ = g;
     }
     return std::span<const float>(frames_).first(size_t{file_.header.gof_frames(g)} * stride);
@@ -184,10 +188,8 @@ StatusOr<std::span<const float>> Decoder::Impl::read_block(uint32_t index, uint3
   }
   if (file_.header.transform == Transform::kKlt) {
     // Blocks of a few frames of a window, made on demand (window_decoder.h).
-    return forget_after_out_of_memory(no_throw(source_->name(), [&]() -> StatusOr<std::span<const float>> {
-      if (!windows_) windows_ = std::make_unique<WindowDecoder>(file_, limits_.threads);
-      return windows_->read_block(index, first);
-    }));
+    return forget_after_out_of_memory(
+        no_throw(source_->name(), [&] { return window_decoder().read_block(index, first); }));
   }
   const uint32_t g = index / file_.header.gof_size;
   *first = g * file_.header.gof_size;

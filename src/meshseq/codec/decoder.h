@@ -56,6 +56,8 @@ struct Decoder::Impl {
   static StatusOr<std::unique_ptr<Impl>> open_unguarded(std::unique_ptr<ByteSource> source,
                                                         const DecodeOptions& options);
   StatusOr<std::span<const float>> decode_gof_unguarded(uint32_t g);
+  // The KLT files' decoder, made on first use.
+  codec::WindowDecoder& window_decoder();
   // A decode that ran out of memory midway leaves nothing decoded trusted.
   template <typename T>
   T forget_after_out_of_memory(T result);

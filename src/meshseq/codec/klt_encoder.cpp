@@ -299,7 +299,9 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
       basis_bytes = encode_basis(basis);
       fields = code_fields(kty, step, graph, threads);
       out.basis = basis.dequantized();
-      out.coefficients = dequantize_coefficients(fields.values, basis.components, vertices, step);
+      out.coefficients.resize(size_t{basis.components} * vertices);
+      dequantize_coefficients(fields.values, 0, (basis.components + 2) / 3, basis.components, vertices, step,
+                              out.coefficients.data(), vertices);
       fields.values = {};
     }
     chunk.components = basis.components;
@@ -317,21 +319,8 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
 
 void reconstruct_frames(const CodedWindow& coded, uint32_t n, uint32_t vertices, uint32_t first, uint32_t count,
                         float* out, unsigned threads) {
-  const uint32_t k_count = coded.components;
-  if (k_count == 0) {
-    std::fill_n(out, size_t{count} * 3 * vertices, 0.0f);
-    return;
-  }
-  // The basis rows of these frames: the synthesis of a window of `count`
-  // frames, each output value the same sum as in the whole window's.
-  std::vector<float> rows(size_t{3} * count * k_count);
-  for (uint32_t a = 0; a < 3; ++a) {
-    for (uint32_t t = 0; t < count; ++t) {
-      const float* from = coded.basis.data() + (size_t{a} * n + first + t) * k_count;
-      std::copy_n(from, k_count, rows.data() + (size_t{a} * count + t) * k_count);
-    }
-  }
-  synthesize_window(rows, coded.coefficients, count, k_count, vertices, out, threads);
+  synthesize_frames(coded.basis.data(), coded.coefficients.data(), vertices, n, coded.components, vertices, first,
+                    first + count, out, threads);
 }
 
 }  // namespace meshseq::codec

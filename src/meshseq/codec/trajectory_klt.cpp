@@ -156,15 +156,17 @@ std::vector<SpatialFrame> coefficient_spatial_frames(std::span<int32_t> values, 
   return frames;
 }
 
-std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint32_t components, uint32_t vertices,
-                                           float step) {
-  std::vector<float> c(size_t{components} * vertices);
-  for (uint32_t k = 0; k < components; ++k) {
-    const int32_t* q = values.data() + size_t{k / 3} * 3 * vertices + k % 3;
-    float* out = c.data() + size_t{k} * vertices;
-    for (uint32_t v = 0; v < vertices; ++v) out[v] = dequantize(q[3 * size_t{v}], step, kFractionBits);
+void dequantize_coefficients(std::span<const int32_t> values, uint32_t first, uint32_t last, uint32_t components,
+                             uint32_t vertices, float step, float* out, size_t stride) {
+  const size_t frame_stride = 3 * size_t{vertices};
+  for (uint32_t m = first; m < last; ++m) {
+    const int32_t* q = values.data() + (m - first) * frame_stride;
+    for (uint32_t a = 0; a < 3 && 3 * m + a < components; ++a) {
+      float* row = out + (3 * size_t{m} + a) * stride;
+      for (uint32_t v = 0; v < vertices; ++v) row[v] = dequantize(q[3 * size_t{v} + a], step, kFractionBits);
+      std::fill(row + vertices, row + stride, 0.0f);
+    }
   }
-  return c;
 }
 
 namespace {
@@ -241,23 +243,24 @@ void synthesize_frames(const float* basis, const float* coefficients, size_t str
   }
 }
 
-void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end, float* out) {
-  synthesize_frames(basis.data(), coefficients.data(), vertices, n, components, vertices, 0, n, vertex_begin,
-                    vertex_end, out);
+std::pair<uint32_t, uint32_t> synthesis_part(uint32_t vertices, uint32_t i, uint32_t parts) {
+  const uint32_t tiles = (vertices + kSynthesisTile - 1) / kSynthesisTile;
+  return {std::min(vertices, tiles * i / parts * kSynthesisTile),
+          std::min(vertices, tiles * (i + 1) / parts * kSynthesisTile)};
 }
 
-void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, float* out, unsigned threads) {
-  // Vertex ranges of whole tiles, one task each.
-  const uint32_t tiles = (vertices + kSynthesisTile - 1) / kSynthesisTile;
-  const uint32_t tasks_wanted = std::max(1u, std::min<uint32_t>(threads == 0 ? 2 : threads, tiles));
+uint32_t synthesis_parts(uint32_t vertices, uint32_t wanted) {
+  return std::max(1u, std::min(wanted, (vertices + kSynthesisTile - 1) / kSynthesisTile));
+}
+
+void synthesize_frames(const float* basis, const float* coefficients, size_t stride, uint32_t n, uint32_t components,
+                       uint32_t vertices, uint32_t first, uint32_t last, float* out, unsigned threads) {
+  const uint32_t parts = synthesis_parts(vertices, threads == 0 ? 2 : threads);
   std::vector<std::function<bool()>> tasks;
-  for (uint32_t i = 0; i < tasks_wanted; ++i) {
-    const uint32_t begin = std::min(vertices, tiles * i / tasks_wanted * kSynthesisTile);
-    const uint32_t end = std::min(vertices, tiles * (i + 1) / tasks_wanted * kSynthesisTile);
+  for (uint32_t i = 0; i < parts; ++i) {
     tasks.emplace_back([=] {
-      synthesize_window(basis, coefficients, n, components, vertices, begin, end, out);
+      const auto [begin, end] = synthesis_part(vertices, i, parts);
+      synthesize_frames(basis, coefficients, stride, n, components, vertices, first, last, begin, end, out);
       return true;
     });
   }
@@ -300,7 +303,6 @@ StatusOr<std::unique_ptr<WindowFieldsDecoding>> WindowFieldsDecoding::start(std:
   d->context_ = std::move(context);
   WindowFields& f = d->fields;
   f.window = g;
-  f.first_frame = c.first_frame;
   f.frames = c.frames;
   f.components = c.components;
   f.vertices = header.vertex_count;
@@ -321,25 +323,22 @@ void WindowFieldsDecoding::run_part(uint32_t part) {
   }
   // Coefficient stream `part`: its frames decoded, then dequantized into
   // the fields of their components.
-  const bool first = part == 1;
-  const uint32_t m0 = first ? 0 : c.first_stream, m1 = first ? c.first_stream : c.coefficient_frames();
+  const auto [m0, m1] = stream_frames(part);
   if (m0 == m1) return;
-  const uint32_t vertices = fields.vertices;
-  const size_t frame_stride = 3 * size_t{vertices};
-  HugeBuffer<int32_t> values((m1 - m0) * frame_stride);  // every value decoded before it is read
+  HugeBuffer<int32_t> values((m1 - m0) * 3 * size_t{fields.vertices});  // every value decoded before it is read
   std::vector<Predictors> predictors(m1 - m0);
   const std::vector<SpatialFrame> frames =
-      coefficient_spatial_frames(values, predictors, 0, m1 - m0, vertices, nullptr, c.step);
-  ok_[part] = decode_spatial(first ? c.first : c.second, frames, *graph_, first);
-  if (!ok_[part]) return;
-  for (uint32_t m = m0; m < m1; ++m) {
-    const int32_t* q = values.data() + (m - m0) * frame_stride;
-    for (uint32_t a = 0; a < 3 && 3 * m + a < c.components; ++a) {
-      float* out = fields.coefficients.data() + (3 * size_t{m} + a) * fields.stride;
-      for (uint32_t v = 0; v < vertices; ++v) out[v] = dequantize(q[3 * size_t{v} + a], c.step, kFractionBits);
-      std::fill(out + vertices, out + fields.stride, 0.0f);
-    }
+      coefficient_spatial_frames(values, predictors, 0, m1 - m0, fields.vertices, nullptr, c.step);
+  ok_[part] = decode_spatial(part == 1 ? c.first : c.second, frames, *graph_, part == 1);
+  if (ok_[part]) {
+    dequantize_coefficients(values, m0, m1, c.components, fields.vertices, c.step, fields.coefficients.data(),
+                            fields.stride);
   }
+}
+
+std::pair<uint32_t, uint32_t> WindowFieldsDecoding::stream_frames(uint32_t part) const {
+  return part == 1 ? std::pair<uint32_t, uint32_t>{0, chunk_.first_stream}
+                   : std::pair<uint32_t, uint32_t>{chunk_.first_stream, chunk_.coefficient_frames()};
 }
 
 Status WindowFieldsDecoding::finish() {
@@ -352,7 +351,7 @@ Status WindowFieldsDecoding::finish() {
   for (uint32_t s = 0; s < 2; ++s) {
     if (ok_[s + 1]) continue;
     // Decoded again, to say where it failed.
-    const uint32_t m0 = s == 0 ? 0 : c.first_stream, m1 = s == 0 ? c.first_stream : c.coefficient_frames();
+    const auto [m0, m1] = stream_frames(s + 1);
     std::vector<int32_t> values((m1 - m0) * 3 * size_t{fields.vertices});
     std::vector<Predictors> predictors(m1 - m0);
     const std::vector<SpatialFrame> frames =
@@ -364,7 +363,6 @@ Status WindowFieldsDecoding::finish() {
     if (f.axis >= 0) at += fmt::format(", {}", "xyz"[f.axis]);
     return Corrupt("{}: coefficient stream {} corrupt{}: {}", context_, s + 1, at, f.what);
   }
-  if (c.components == 0) fields.basis.clear();
   return {};
 }
 

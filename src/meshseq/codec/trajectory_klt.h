@@ -30,6 +30,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "meshseq/codec/coding_graph.h"
@@ -79,10 +80,12 @@ std::vector<SpatialFrame> coefficient_spatial_frames(std::span<int32_t> values, 
                                                      uint32_t first, uint32_t last, uint32_t vertices,
                                                      const float* input, float step);
 
-// Coefficient fields (components x vertices, row-major) from the decoded
-// values of ceil(K / 3) frames.
-std::vector<float> dequantize_coefficients(std::span<const int32_t> values, uint32_t components, uint32_t vertices,
-                                           float step);
+// Coefficient fields from the decoded values of coefficient frames
+// [first, last) (`values` holds those frames only): component 3m + a < K of
+// frame m into row 3m + a of `out`, rows `stride` >= V apart, the padding
+// beyond V zero.
+void dequantize_coefficients(std::span<const int32_t> values, uint32_t first, uint32_t last, uint32_t components,
+                             uint32_t vertices, float step, float* out, size_t stride);
 
 // Vertices per tile of the synthesis: a tile's accumulators (x, y and z of
 // one frame) stay in registers while the basis rows run over the components.
@@ -94,18 +97,18 @@ inline constexpr uint32_t kSynthesisTile = 16;
 void synthesize_frames(const float* basis, const float* coefficients, size_t stride, uint32_t n, uint32_t components,
                        uint32_t vertices, uint32_t first, uint32_t last, uint32_t vertex_begin, uint32_t vertex_end,
                        float* out);
-// out (n x 3V, frame-major) = B C, B rows x K (rows = 3n), C K x V. Vertices
-// [vertex_begin, vertex_end) only.
-void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, uint32_t vertex_begin, uint32_t vertex_end, float* out);
-// All vertices, on up to `threads` threads.
-void synthesize_window(std::span<const float> basis, std::span<const float> coefficients, uint32_t n,
-                       uint32_t components, uint32_t vertices, float* out, unsigned threads);
+// Part i of `parts` of the vertices [0, vertices), in whole tiles: what
+// threads synthesize apart.
+std::pair<uint32_t, uint32_t> synthesis_part(uint32_t vertices, uint32_t i, uint32_t parts);
+// Parts worth making of `vertices` for `wanted` threads (at most one per tile).
+uint32_t synthesis_parts(uint32_t vertices, uint32_t wanted);
+// All vertices, on up to `threads` threads (0: one per core).
+void synthesize_frames(const float* basis, const float* coefficients, size_t stride, uint32_t n, uint32_t components,
+                       uint32_t vertices, uint32_t first, uint32_t last, float* out, unsigned threads);
 
 // A window's streams decoded: what any of its frames is made from.
 struct WindowFields {
   uint32_t window = 0;
-  uint32_t first_frame = 0;
   uint32_t frames = 0;  // n
   uint32_t components = 0;
   uint32_t vertices = 0;
@@ -145,6 +148,9 @@ class WindowFieldsDecoding {
   WindowChunk chunk_;
   const CodingGraph* graph_ = nullptr;
   std::string context_;
+  // Coefficient frames [first, last) of stream `part` (1 or 2).
+  std::pair<uint32_t, uint32_t> stream_frames(uint32_t part) const;
+
   QuantizedBasis basis_;
   StreamFault basis_fault_;
   std::array<bool, kParts> ok_ = {true, true, true};

@@ -19,11 +19,9 @@ constexpr uint32_t kSynthesisParts = 8;
 
 // Frames [first, last) of `f` into `out`, in parts of whole tiles of vertices.
 std::shared_ptr<SharedJob> synthesis_job(const WindowFields& f, uint32_t first, uint32_t last, float* out) {
-  const uint32_t tiles = (f.vertices + kSynthesisTile - 1) / kSynthesisTile;
-  const uint32_t parts = std::max(1u, std::min(tiles, kSynthesisParts));
-  return std::make_shared<SharedJob>(parts, [&f, first, last, out, tiles, parts](uint32_t i) {
-    const uint32_t begin = std::min(f.vertices, tiles * i / parts * kSynthesisTile);
-    const uint32_t end = std::min(f.vertices, tiles * (i + 1) / parts * kSynthesisTile);
+  const uint32_t parts = synthesis_parts(f.vertices, kSynthesisParts);
+  return std::make_shared<SharedJob>(parts, [&f, first, last, out, parts](uint32_t i) {
+    const auto [begin, end] = synthesis_part(f.vertices, i, parts);
     f.synthesize(first, last, begin, end, out);
   });
 }
