@@ -29,7 +29,7 @@ done
 [ ${#seqs[@]} -gt 0 ] || seqs=(chicken samba)
 bin=${MESHSEQ_BIN:-build/tools/meshseq}
 baselines=${MESHSEQ_RD_BASELINES:-build/bench/rd/rd_baselines}
-declare -A default_decode
+declare -A default_decode sequence_vf
 data=${MESHSEQ_DATA_DIR:-../shared/data}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -72,6 +72,7 @@ for s in "${seqs[@]}"; do
   pc2=$data/$s/$s.pc2
   obj=$data/$s/$s.obj
   vf=$(vertex_frames "$pc2" "$obj")
+  sequence_vf[$s]=$vf
   for p in default paper; do
     read -r es em < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/x.msq" -y --kg "$kg" --profile "$p" -r "$work/r.json")
     read -r qs _ < <(best_of "$runs" "$bin" encode -i "$pc2" --mesh "$obj" -o "$work/q.msq" -y --quality "$quality" --profile "$p")
@@ -89,7 +90,7 @@ echo "| --- | --- | --- | --- | --- | --- |"
 for s in "${seqs[@]}"; do
   pc2=$data/$s/$s.pc2
   obj=$data/$s/$s.obj
-  vf=$(vertex_frames "$pc2" "$obj")
+  vf=${sequence_vf[$s]}
   "$baselines" draco encode -i "$pc2" --mesh "$obj" -o "$work/d.drc" --qp 10 >/dev/null
   "$baselines" draco ids -i "$pc2" --mesh "$obj" -o "$work/d.drc.ids" --qp 10 >/dev/null
   read -r dd _ < <(FRESH="$work/d.pc2" best_of "$runs" "$baselines" draco decode -i "$work/d.drc" --ids "$work/d.drc.ids" -o "$work/d.pc2")
