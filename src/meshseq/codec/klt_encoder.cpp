@@ -138,7 +138,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<co
   const Index k_count = c.rows();
   std::vector<double> bits(static_cast<size_t>(k_count));
   // Each candidate coded alone, independently: interleaved over the
-  // threads (a task takes every `tasks.size()`-th, so that the costlier
+  // threads (task i takes i, i + stride, ..., so that the costlier
   // leading components spread), each writing its own row and count.
   std::vector<std::function<bool()>> tasks;
   const Index stride = std::max<Index>(1, std::min<Index>(k_count, threads == 0 ? 2 : threads));
