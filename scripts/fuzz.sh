@@ -11,7 +11,13 @@
 #
 # --smoke (what scripts/test.sh runs): each target over its committed corpus
 # and regressions, then mutating for --time seconds (default 5), writing
-# nothing into the tree.
+# nothing into the tree. The smoke run's mutations are seeded from the
+# commit (MESHSEQ_FUZZ_SEED overrides): a failure that CI found replays on
+# any machine at that commit, where a longer --time goes on from it.
+#
+# A target that fails prints what it wrote besides libFuzzer's progress
+# lines (the sanitizer's report, an assertion or terminate message, the
+# stack) and, up to 16 KB, the failing input in base64.
 #
 # Prints a table: target, executions, wall seconds, exec/s, new units, peak
 # RSS, result, then "fuzz: N passed, M failed". Exits 1 if any target found
@@ -35,7 +41,7 @@ while [ $# -gt 0 ]; do
     --build-only) build_only=1 ;;
     --time) seconds=$2; shift ;;
     --jobs) jobs=$2; shift ;;
-    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,29p' "$0"; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) targets+=("$1") ;;
   esac
@@ -85,6 +91,12 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0:a
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 
 work=fuzz/corpus-work
+seed=${MESHSEQ_FUZZ_SEED:-}
+if [ -z "$seed" ]; then
+  commit=$(git rev-parse --short=7 HEAD 2>/dev/null || echo 1)
+  seed=$(( (16#$commit % 2147483646) + 1 ))
+fi
+[ $smoke = 0 ] || echo "fuzz.sh: smoke run, seed $seed (MESHSEQ_FUZZ_SEED)"
 logs=$(mktemp -d)
 trap 'rm -rf "$logs"' EXIT
 
@@ -96,7 +108,7 @@ run_one() {
     local scratch=$logs/$t.corpus
     mkdir -p "$scratch"
     dirs=("$scratch")
-    args+=(-artifact_prefix="$logs/$t-")
+    args+=(-artifact_prefix="$logs/$t-" -seed="$seed")
   else
     mkdir -p "$work/$t" "$work/artifacts/$t"
     dirs=("$work/$t")
@@ -131,7 +143,17 @@ for t in "${targets[@]}"; do
   fi
   printf '%-14s %12s %8s %9s %6s %8s  %s\n' "$t" "${execs:-?}" "$wall" "${rate:-?}" "${new:-?}" "${rss:-?}" "$result"
   if [ "$status" != 0 ]; then
-    grep -E 'ERROR|SUMMARY|invariant|Test unit written|runtime error' "$log" | head -20 | sed 's/^/    /'
+    # What the target printed (not libFuzzer's progress lines): an abort's
+    # assertion or terminate message, a sanitizer report, the invariant.
+    grep -v -E '^(#[0-9]+|INFO:|MS:|Done |stat::)' "$log" | grep -v '^ *$' | tail -40 | sed 's/^/    /'
+    # The input itself, so that a failure seen only on another machine can
+    # be replayed: `base64 -d > crash; build/fuzz/fuzz_replay TARGET crash`.
+    for unit in $(sed -n 's/.*Test unit written to \([^ ]*\).*/\1/p' "$log"); do
+      if [ -f "$unit" ] && [ "$(wc -c <"$unit")" -le 16384 ]; then
+        echo "    input $(basename "$unit") (base64):"
+        base64 -w 100 "$unit" | sed 's/^/    /'
+      fi
+    done
     [ $smoke = 1 ] || cp "$log" "$work/artifacts/$t/last.log"
   elif [ $smoke = 0 ]; then
     cp "$log" "$work/artifacts/$t/last.log"

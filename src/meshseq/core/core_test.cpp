@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -187,6 +188,45 @@ TEST(SharedJob, EveryPartRunsOnceAndFinishWaitsForAll) {
       EXPECT_EQ(done.load(), parts);
       for (uint32_t i = 0; i < parts; ++i) ASSERT_EQ(runs[i].load(), 1) << i;
     }
+  }
+}
+
+// A part or task that throws on a worker does not end the process: the
+// exception comes out on the calling thread once all the work is done.
+TEST(SharedJob, AnExceptionInAPartIsThrownByFinish) {
+  for (size_t workers : {0u, 1u, 3u}) {
+    std::unique_ptr<WorkerPool> pool = workers ? WorkerPool::create(workers) : nullptr;
+    for (uint32_t thrower : {0u, 5u, 99u}) {
+      std::atomic<uint32_t> done{0};
+      auto job = std::make_shared<SharedJob>(100, [&](uint32_t i) {
+        if (i == thrower) throw std::runtime_error("part " + std::to_string(i));
+        done.fetch_add(1);
+      });
+      for (size_t t = 0; pool && t < pool->threads(); ++t) pool->submit([job] { job->run(); });
+      try {
+        job->finish();
+        ADD_FAILURE() << "finish() did not throw";
+      } catch (const std::runtime_error& e) {
+        EXPECT_EQ(std::string(e.what()), "part " + std::to_string(thrower));
+      }
+      EXPECT_EQ(done.load(), 99u);  // every other part ran
+    }
+  }
+}
+
+TEST(RunAll, AnExceptionInATaskIsThrownOnTheCallingThread) {
+  for (unsigned threads : {1u, 2u, 4u}) {
+    std::atomic<int> done{0};
+    std::vector<std::function<bool()>> tasks;
+    for (int i = 0; i < 16; ++i) {
+      tasks.emplace_back([&done, i]() -> bool {
+        if (i == 7) throw std::length_error("task 7");
+        done.fetch_add(1);
+        return true;
+      });
+    }
+    EXPECT_THROW(run_all(tasks, {}, threads), std::length_error) << threads;
+    EXPECT_EQ(done.load(), 15) << threads;
   }
 }
 

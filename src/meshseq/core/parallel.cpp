@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <exception>
 #include <numeric>
 
 #if !defined(__EMSCRIPTEN__)
@@ -13,6 +14,20 @@ namespace meshseq {
 bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs,
              [[maybe_unused]] unsigned max_threads) {
   std::atomic<bool> ok{true};
+  // An exception may not leave a worker thread (std::terminate): the first
+  // one thrown is kept and thrown again on the calling thread, once every
+  // thread is done.
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  auto run_one = [&](std::function<bool()>& task) {
+    try {
+      if (!task()) ok = false;
+    } catch (...) {
+      ok = false;
+      std::lock_guard lock(error_mutex);
+      if (!error) error = std::current_exception();
+    }
+  };
   std::vector<size_t> order(tasks.size());
   std::iota(order.begin(), order.end(), size_t{0});
   if (costs.size() == tasks.size()) {
@@ -25,9 +40,7 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
     // Workers take tasks in order from a shared counter.
     std::atomic<size_t> next{0};
     auto work = [&] {
-      for (size_t i = next++; i < tasks.size(); i = next++) {
-        if (!tasks[order[i]]()) ok = false;
-      }
+      for (size_t i = next++; i < tasks.size(); i = next++) run_one(tasks[order[i]]);
     };
     std::vector<std::thread> pool;
     try {
@@ -37,12 +50,12 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
     }
     work();
     for (auto& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
     return ok;
   }
 #endif
-  for (auto& task : tasks) {
-    if (!task()) ok = false;
-  }
+  for (auto& task : tasks) run_one(task);
+  if (error) std::rethrow_exception(error);
   return ok;
 }
 
@@ -110,8 +123,14 @@ void WorkerPool::work() {}
 
 void SharedJob::run() {
   for (uint32_t i = next_++; i < parts_; i = next_++) {
-    part_(i);
+    std::exception_ptr thrown;
+    try {
+      part_(i);
+    } catch (...) {
+      thrown = std::current_exception();
+    }
     std::lock_guard lock(mutex_);
+    if (thrown && !error_) error_ = thrown;
     if (++done_ == parts_) done_changed_.notify_all();
   }
 }
@@ -120,6 +139,7 @@ void SharedJob::finish() {
   run();
   std::unique_lock lock(mutex_);
   done_changed_.wait(lock, [&] { return done_ == parts_; });
+  if (error_) std::rethrow_exception(error_);
 }
 
 }  // namespace meshseq

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -20,6 +21,8 @@ namespace meshseq {
 // start first: the longest-processing-time-first rule, which keeps the
 // threads' loads even when the tasks differ in size. `threads`: at most that
 // many threads, the caller's included (0: one per core; 1: the caller alone).
+// A task that throws counts as failed; once all are done, the first
+// exception thrown is thrown again on the calling thread.
 bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> costs = {}, unsigned threads = 0);
 
 // Long-lived worker threads that run submitted jobs in submission order (the
@@ -57,7 +60,8 @@ class WorkerPool {
 // WorkerPool) and the thread that needs the result (finish()) take between
 // them: each takes the parts not yet taken, so the result comes as soon as
 // both can make it, and finish() never waits for a worker that has not
-// started. `part` must not throw.
+// started. An exception thrown by a part is kept, and finish() throws it
+// once every part is done (the worker's run() never throws).
 class SharedJob {
  public:
   SharedJob(uint32_t parts, std::function<void(uint32_t)> part) : parts_(parts), part_(std::move(part)) {}
@@ -76,6 +80,7 @@ class SharedJob {
   std::mutex mutex_;
   std::condition_variable done_changed_;
   uint32_t done_ = 0;
+  std::exception_ptr error_;
 };
 
 }  // namespace meshseq
