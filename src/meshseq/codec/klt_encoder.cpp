@@ -63,15 +63,47 @@ Quantized quantize_basis(const WindowAnalysis& a, uint32_t count, double q) {
   return out;
 }
 
+// The decoder's time for a window, in bits: a coefficient frame costs this
+// many bits' worth per vertex besides its bits, a basis entry this many
+// (measured on cow and samba, one thread each: about 67 ns per vertex and
+// frame, 10 ns per bit and 47 ns per basis entry).
+constexpr double kVertexCost = 7.0;
+constexpr double kBasisEntryCost = 5.0;
+
+// The frames of the first coefficient stream, of m = ceil(K / 3): the split
+// that lets two threads decode the window soonest, by the model above
+// (`bits`: each component's bits coded alone). The decoder takes the two
+// streams first and the basis on whichever thread is done first. Any split
+// decodes; this one only moves work between the threads (the first frame
+// of the second stream starts without a previous frame and with fresh
+// contexts, wherever it is: about 0.1 % of the bits).
+uint32_t balanced_split(std::span<const double> bits, uint32_t vertices, double basis_entries) {
+  const uint32_t m_count = static_cast<uint32_t>((bits.size() + 2) / 3);
+  std::vector<double> cost(m_count, kVertexCost * vertices);
+  for (size_t k = 0; k < bits.size(); ++k) cost[k / 3] += bits[k];
+  const double total = std::accumulate(cost.begin(), cost.end(), 0.0), basis = kBasisEntryCost * basis_entries;
+  uint32_t best = m_count;
+  double best_time = INFINITY, first = 0.0;
+  for (uint32_t s = 1; s <= m_count; ++s) {
+    first += cost[s - 1];
+    const double second = total - first;
+    const double time = std::max({first, second, std::min(first, second) + basis});
+    if (time < best_time) best_time = time, best = s;
+  }
+  return best;
+}
+
 // The coefficient fields of `c` (K x V) as ceil(K / 3) spatial frames coded
-// in two streams; `values` receives the decoded values.
+// in two streams, the first of `first_stream` frames; `values` receives the
+// decoded values.
 struct CodedFields {
   std::vector<int32_t> values;
   std::vector<uint8_t> first, second;
   uint32_t first_stream = 0;
 };
 
-CodedFields code_fields(const Coefficients& c, float q, const CodingGraph& graph, unsigned threads) {
+CodedFields code_fields(const Coefficients& c, float q, uint32_t first_stream, const CodingGraph& graph,
+                        unsigned threads) {
   const uint32_t k_count = static_cast<uint32_t>(c.rows()), vertices = static_cast<uint32_t>(c.cols());
   const uint32_t m_count = (k_count + 2) / 3;
   const size_t stride = 3 * size_t{vertices};
@@ -83,7 +115,7 @@ CodedFields code_fields(const Coefficients& c, float q, const CodingGraph& graph
   CodedFields out;
   out.values.assign(m_count * stride, 0);
   std::vector<Predictors> predictors(m_count);
-  out.first_stream = first_stream_frames(m_count);
+  out.first_stream = first_stream;
   const std::vector<SpatialFrame> a =
       coefficient_spatial_frames(out.values, predictors, 0, out.first_stream, vertices, input.data(), q);
   const std::vector<SpatialFrame> b =
@@ -130,13 +162,15 @@ double code_alone(const Coefficients& c, Index k, float q, const CodingGraph& gr
   return bits;
 }
 
-// The components worth their bits among the candidates (indices into them).
-// `c` (the candidates' coefficients) becomes their dequantized values, each
-// row coded alone.
+// The components worth their bits among the candidates (indices into them),
+// and in `kept_bits` the bits of their coefficients coded alone. `c` (the
+// candidates' coefficients) becomes their dequantized values, each row
+// coded alone.
 std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<const MatrixXd>& y,
-                                        Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph, unsigned threads) {
+                                        Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph, unsigned threads,
+                                        std::vector<double>* kept_bits) {
   const Index k_count = c.rows();
-  std::vector<double> bits(static_cast<size_t>(k_count));
+  std::vector<double> bits(static_cast<size_t>(k_count)), coefficient_bits(static_cast<size_t>(k_count));
   // Each candidate coded alone, independently: interleaved over the
   // threads (task i takes i, i + stride, ..., so that the costlier
   // leading components spread), each writing its own row and count.
@@ -146,7 +180,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<co
     tasks.emplace_back([&, first] {
       for (Index k = first; k < k_count; k += stride) {
         VectorXd row;
-        bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
+        bits[static_cast<size_t>(k)] = coefficient_bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
         c.row(k) = row.transpose();
         QuantizedBasis one;
         one.rows = qb.basis.rows;
@@ -171,7 +205,10 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<co
   std::vector<uint32_t> kept;
   for (Index k = 0; k < k_count; ++k) {
     const double added = 2.0 * qb.b.col(k).dot(rc.col(k)) + qb.b.col(k).squaredNorm() * g(k, k);
-    if (added > lambda * bits[static_cast<size_t>(k)]) kept.push_back(static_cast<uint32_t>(k));
+    if (added > lambda * bits[static_cast<size_t>(k)]) {
+      kept.push_back(static_cast<uint32_t>(k));
+      kept_bits->push_back(coefficient_bits[static_cast<size_t>(k)]);
+    }
   }
   return kept;
 }
@@ -269,7 +306,8 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     // which choose_components() turns into their dequantized values.
     c.noalias() = qb.b.transpose() * ym;
     c = (qb.b.transpose() * qb.b).ldlt().solve(c);
-    const std::vector<uint32_t> kept = choose_components(qb, ym, c, step, graph, threads);
+    std::vector<double> kept_bits;
+    const std::vector<uint32_t> kept = choose_components(qb, ym, c, step, graph, threads, &kept_bits);
     const Index k_count = static_cast<Index>(kept.size());
     QuantizedBasis basis;
     basis.rows = qb.basis.rows;
@@ -297,7 +335,9 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
       }
       kty = (b.transpose() * b).ldlt().solve(kty);
       basis_bytes = encode_basis(basis);
-      fields = code_fields(kty, step, graph, threads);
+      const uint32_t first_stream =
+          balanced_split(kept_bits, vertices, static_cast<double>(basis.rows) * basis.components);
+      fields = code_fields(kty, step, first_stream, graph, threads);
       out.basis = basis.dequantized();
       out.coefficients.resize(size_t{basis.components} * vertices);
       dequantize_coefficients(fields.values, 0, (basis.components + 2) / 3, basis.components, vertices, step,

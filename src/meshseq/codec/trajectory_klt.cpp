@@ -138,8 +138,6 @@ bool decode_basis(std::span<const uint8_t> bytes, QuantizedBasis* b, StreamFault
   return true;
 }
 
-uint32_t first_stream_frames(uint32_t frames) { return (frames + 1) / 2; }
-
 std::vector<SpatialFrame> coefficient_spatial_frames(std::span<int32_t> values, std::vector<Predictors>& predictors,
                                                      uint32_t first, uint32_t last, uint32_t vertices,
                                                      const float* input, float step) {
@@ -316,20 +314,20 @@ StatusOr<std::unique_ptr<WindowFieldsDecoding>> WindowFieldsDecoding::start(std:
 void WindowFieldsDecoding::run_part(uint32_t part) {
   const WindowChunk& c = chunk_;
   if (c.components == 0) return;
-  if (part == 0) {
-    ok_[0] = decode_basis(c.basis, &basis_, &basis_fault_);
-    if (ok_[0]) fields.basis = basis_.dequantized();
+  if (part == kBasisPart) {
+    ok_[part] = decode_basis(c.basis, &basis_, &basis_fault_);
+    if (ok_[part]) fields.basis = basis_.dequantized();
     return;
   }
-  // Coefficient stream `part`: its frames decoded, then dequantized into
-  // the fields of their components.
-  const auto [m0, m1] = stream_frames(part);
+  // Coefficient stream `part + 1`: its frames decoded, then dequantized
+  // into the fields of their components.
+  const auto [m0, m1] = stream_frames(part + 1);
   if (m0 == m1) return;
   HugeBuffer<int32_t> values((m1 - m0) * 3 * size_t{fields.vertices});  // every value decoded before it is read
   std::vector<Predictors> predictors(m1 - m0);
   const std::vector<SpatialFrame> frames =
       coefficient_spatial_frames(values, predictors, 0, m1 - m0, fields.vertices, nullptr, c.step);
-  ok_[part] = decode_spatial(part == 1 ? c.first : c.second, frames, *graph_, part == 1);
+  ok_[part] = decode_spatial(part == 0 ? c.first : c.second, frames, *graph_, part == 0);
   if (ok_[part]) {
     dequantize_coefficients(values, m0, m1, c.components, fields.vertices, c.step, fields.coefficients.data(),
                             fields.stride);
@@ -343,13 +341,13 @@ std::pair<uint32_t, uint32_t> WindowFieldsDecoding::stream_frames(uint32_t part)
 
 Status WindowFieldsDecoding::finish() {
   const WindowChunk& c = chunk_;
-  if (!ok_[0]) {
+  if (!ok_[kBasisPart]) {
     return Corrupt("{}: basis stream corrupt{}: {}", context_,
                    basis_fault_.frame >= 0 ? " at component " + std::to_string(basis_fault_.frame) : std::string(),
                    basis_fault_.what);
   }
   for (uint32_t s = 0; s < 2; ++s) {
-    if (ok_[s + 1]) continue;
+    if (ok_[s]) continue;
     // Decoded again, to say where it failed.
     const auto [m0, m1] = stream_frames(s + 1);
     std::vector<int32_t> values((m1 - m0) * 3 * size_t{fields.vertices});

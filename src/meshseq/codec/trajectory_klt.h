@@ -20,7 +20,8 @@
 //     its predictors and contexts unchanged), components 3m, 3m + 1, 3m + 2
 //     as x, y, z of frame m, all with the window's one step; frames
 //     0..first_stream-1 in the first stream (LF mode), the rest in the
-//     second (HF mode), so that two threads decode a window.
+//     second (HF mode), so that two threads decode a window (the encoder
+//     chooses the split that balances their work: klt_encoder.cpp).
 // docs/DECISIONS.md ("Temporal transform: lifting or trajectory KLT") has
 // the measurements behind each choice.
 #pragma once
@@ -69,9 +70,6 @@ uint8_t best_basis_order(std::span<const int32_t> values, uint32_t segment);
 std::vector<uint8_t> encode_basis(const QuantizedBasis& basis);
 // `basis` has rows and components set; false (and `fault`) on corrupt data.
 bool decode_basis(std::span<const uint8_t> bytes, QuantizedBasis* basis, StreamFault* fault);
-
-// Coefficient frames of the first stream, of `frames` in all.
-uint32_t first_stream_frames(uint32_t frames);
 
 // Decoded coefficient values (1/16 step, vertex layout, 3 per vertex) of
 // frames [first, last), as the spatial coder's frames; `input` and the step
@@ -125,7 +123,9 @@ struct WindowFields {
 };
 
 // Decoding window g's chunk into its fields, in kParts independent parts
-// (the basis, each coefficient stream) that threads may share: start()
+// (the two coefficient streams, then the basis: the costliest first, so
+// that two threads taking them in order finish together) that threads may
+// share: start()
 // checks the framing and allocates, run_part() decodes (each part once, any
 // thread, concurrently), finish() after every part gives the first failure
 // (the stream, coefficient frame, vertex and axis it was noticed at) or
@@ -133,6 +133,7 @@ struct WindowFields {
 class WindowFieldsDecoding {
  public:
   static constexpr uint32_t kParts = 3;
+  static constexpr uint32_t kBasisPart = 2;  // parts 0 and 1: coefficient streams 1 and 2
   // `context` prefixes the error messages ("file: GOF g (offset o)").
   static StatusOr<std::unique_ptr<WindowFieldsDecoding>> start(std::vector<uint8_t> payload, const FileHeader& header,
                                                                uint32_t g, const CodingGraph& graph,

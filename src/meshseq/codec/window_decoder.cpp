@@ -1,7 +1,6 @@
 #include "meshseq/codec/window_decoder.h"
 
 #include <algorithm>
-#include <exception>
 
 #if !defined(__EMSCRIPTEN__)
 #include <thread>
@@ -32,19 +31,15 @@ struct WindowDecoder::Fields {
   uint32_t window = 0;
   std::unique_ptr<WindowFieldsDecoding> decoding;
   std::shared_ptr<SharedJob> job;  // shared with the workers it is submitted to
-  std::array<std::exception_ptr, WindowFieldsDecoding::kParts> thrown;
   bool finished = false;
   Status status;
 
   // Waits for (and helps with) the decoding; then `status` says how it went.
-  // An allocation that failed on a worker is rethrown here.
+  // An allocation that failed on a worker is thrown here (by SharedJob).
   void finish() {
     if (finished) return;
     job->finish();
     finished = true;
-    for (const std::exception_ptr& e : thrown) {
-      if (e) std::rethrow_exception(e);
-    }
     status = decoding->finish();
   }
 };
@@ -91,13 +86,8 @@ StatusOr<std::unique_ptr<WindowDecoder::Fields>> WindowDecoder::start_fields(uin
   f->window = g;
   f->decoding = std::move(decoding);
   Fields* self = f.get();
-  f->job = std::make_shared<SharedJob>(WindowFieldsDecoding::kParts, [self](uint32_t part) {
-    try {
-      self->decoding->run_part(part);
-    } catch (...) {
-      self->thrown[part] = std::current_exception();
-    }
-  });
+  f->job = std::make_shared<SharedJob>(WindowFieldsDecoding::kParts,
+                                       [self](uint32_t part) { self->decoding->run_part(part); });
   submit(f->job, ahead);
   return f;
 }

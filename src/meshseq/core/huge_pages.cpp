@@ -12,9 +12,11 @@ namespace meshseq::detail {
 #if defined(__linux__) && !defined(__EMSCRIPTEN__) && defined(MADV_HUGEPAGE)
 namespace {
 constexpr size_t kHuge = size_t{2} << 20;
-// Below this a buffer takes small pages (rounding it up to 2 MB would cost
-// more memory than the faults it saves).
-constexpr size_t kHugeFrom = size_t{1} << 20;
+// Below this a buffer takes small pages. From it on, one 2 MB page costs
+// less than its 4 KB faults: on the VM this was measured on, a fault of a
+// 4 KB page costs about 8 us (2 ms per MB) and one of a 2 MB page about
+// 0.1 ms (docs/DECISIONS.md "Memory: huge pages").
+constexpr size_t kHugeFrom = size_t{1} << 18;
 }  // namespace
 
 // Mapped directly (not through malloc): a buffer freed goes back to the
