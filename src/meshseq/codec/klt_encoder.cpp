@@ -164,9 +164,9 @@ double code_alone(const Coefficients& c, Index k, float q, const CodingGraph& gr
 
 // The components worth their bits among the candidates (indices into them),
 // and in `kept_bits` the bits of their coefficients coded alone. `c` (the
-// candidates' coefficients) becomes their dequantized values, each row
-// coded alone.
-std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<const MatrixXd>& y,
+// candidates' least-squares coefficients) becomes their dequantized values,
+// each row coded alone; `bty` is B^T Y and `btb` B^T B.
+std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients& bty, const MatrixXd& btb,
                                         Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph, unsigned threads,
                                         std::vector<double>* kept_bits) {
   const Index k_count = c.rows();
@@ -196,15 +196,16 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Eigen::Map<co
   }
   run_all(tasks, {}, threads);
   // The squared error that dropping component k adds to the reconstruction
-  // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2.
+  // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2,
+  // where b_k^T R cq_k = (B^T Y)_k . cq_k - (B^T B G)_kk with G = Cq Cq^T:
+  // products of K x V and K x K matrices, none of 3n x V.
   const Eigen::Map<MatrixXd>& cq = c;
-  const MatrixXd p = y * cq.transpose();
   const MatrixXd g = cq * cq.transpose();
-  const MatrixXd rc = p - qb.b * g;
   const double lambda = static_cast<double>(q) * q * std::log(2.0) / 6.0;
   std::vector<uint32_t> kept;
   for (Index k = 0; k < k_count; ++k) {
-    const double added = 2.0 * qb.b.col(k).dot(rc.col(k)) + qb.b.col(k).squaredNorm() * g(k, k);
+    const double residual = bty.row(k).dot(cq.row(k)) - btb.row(k).dot(g.col(k));
+    const double added = 2.0 * residual + btb(k, k) * g(k, k);
     if (added > lambda * bits[static_cast<size_t>(k)]) {
       kept.push_back(static_cast<uint32_t>(k));
       kept_bits->push_back(coefficient_bits[static_cast<size_t>(k)]);
@@ -246,9 +247,11 @@ void Trajectories::get_frames(uint32_t first, uint32_t count, std::span<float> x
 void KltScratch::reserve(uint32_t candidates, uint32_t vertices) {
   const size_t size = size_t{candidates} * vertices;
   if (coefficients.size() >= size) return;
-  // Freed before the larger one is allocated.
+  // Freed before the larger ones are allocated.
   coefficients = {};
+  products = {};
   coefficients.resize(size);
+  products.resize(size);
 }
 
 uint32_t candidate_count(const WindowAnalysis& a, double step) {
@@ -301,39 +304,39 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     const Eigen::Map<const MatrixXd> ym = matrix(y);
     Quantized qb = quantize_basis(a, candidates, q);
     scratch.reserve(candidates, vertices);
+    // B^T Y (the one product with the window's 3n x V values), B^T B, and
+    // the candidates' least-squares coefficients, which choose_components()
+    // turns into their dequantized values.
+    Eigen::Map<MatrixXd> bty_map(scratch.products.data(), candidates, vertices);
+    bty_map.noalias() = qb.b.transpose() * ym;
+    const MatrixXd btb = qb.b.transpose() * qb.b;
     Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
-    // The candidates' least-squares coefficients, solved in place of B^T Y,
-    // which choose_components() turns into their dequantized values.
-    c.noalias() = qb.b.transpose() * ym;
-    c = (qb.b.transpose() * qb.b).ldlt().solve(c);
+    c = btb.ldlt().solve(bty_map);
     std::vector<double> kept_bits;
-    const std::vector<uint32_t> kept = choose_components(qb, ym, c, step, graph, threads, &kept_bits);
+    const std::vector<uint32_t> kept = choose_components(qb, bty_map, btb, c, step, graph, threads, &kept_bits);
     const Index k_count = static_cast<Index>(kept.size());
     QuantizedBasis basis;
     basis.rows = qb.basis.rows;
     basis.components = static_cast<uint32_t>(kept.size());
     if (!kept.empty()) {
       // The kept components' basis, and the coefficients fitted to it from
-      // the kept rows of B^T Y: the same product once more (the same values)
-      // rather than a second candidates x V matrix, its rows moved in place
-      // (each entry to an index no greater than its own, in increasing
-      // order: none is overwritten before it is read).
-      MatrixXd b(qb.b.rows(), k_count);
+      // the kept rows of B^T Y and B^T B.
+      MatrixXd kept_btb(k_count, k_count);
       for (size_t i = 0; i < kept.size(); ++i) {
         const uint32_t k = kept[i];
         basis.exponents.push_back(qb.basis.exponents[k]);
         basis.orders.push_back(qb.basis.orders[k]);
         basis.values.insert(basis.values.end(), qb.basis.values.begin() + size_t{k} * basis.rows,
                             qb.basis.values.begin() + size_t{k + 1} * basis.rows);
-        b.col(static_cast<Index>(i)) = qb.b.col(k);
+        for (size_t j = 0; j < kept.size(); ++j)
+          kept_btb(static_cast<Index>(i), static_cast<Index>(j)) = btb(k, kept[j]);
       }
-      c.noalias() = qb.b.transpose() * ym;
       qb = Quantized{};
       Eigen::Map<MatrixXd> kty(scratch.coefficients.data(), k_count, vertices);
       for (Index v = 0; v < Index{vertices}; ++v) {
-        for (Index i = 0; i < k_count; ++i) kty(i, v) = c(kept[static_cast<size_t>(i)], v);
+        for (Index i = 0; i < k_count; ++i) kty(i, v) = bty_map(kept[static_cast<size_t>(i)], v);
       }
-      kty = (b.transpose() * b).ldlt().solve(kty);
+      kty = kept_btb.ldlt().solve(kty);
       basis_bytes = encode_basis(basis);
       const uint32_t first_stream =
           balanced_split(kept_bits, vertices, static_cast<double>(basis.rows) * basis.components);

@@ -60,11 +60,11 @@ struct CodedWindow {
   std::vector<float> coefficients;  // components x V, dequantized
 };
 // What code_window() keeps from one call to the next: the candidates'
-// coefficients (candidates x V doubles, its largest buffer), sized by the
-// most candidates a window has had, so that trials and windows do not
-// allocate it anew.
+// coefficients and B^T Y (candidates x V doubles each, its largest
+// buffers), sized by the most candidates a window has had, so that trials
+// and windows do not allocate them anew.
 struct KltScratch {
-  std::vector<double> coefficients;
+  std::vector<double> coefficients, products;
   // Room for `candidates` (more than that are allocated anew).
   void reserve(uint32_t candidates, uint32_t vertices);
 };
