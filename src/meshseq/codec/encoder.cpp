@@ -341,7 +341,7 @@ Status SequenceEncoder::code_windows() {
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
     for (double x : window_.values) max_abs = std::max(max_abs, std::abs(x));
-    analyses_.push_back(analyse_window(window_, keep_step));
+    analyses_.push_back(analyse_window(window_, keep_step, options_.threads));
   }
   // The finest step whose values stay within the format's ranges: the
   // coefficients (at most sqrt(3n) max |x|) within 2^25 steps (the basis's
@@ -380,7 +380,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float s
     WindowAnalysis& analysis = analyses_[w];
     if (candidate_count(analysis, step) > analysis.stored) {
       analysis = WindowAnalysis{};
-      analysis = analyse_window(window_, step / kKltKeepFactor);
+      analysis = analyse_window(window_, step / kKltKeepFactor, options_.threads);
     }
     CodedWindow coded = code_window(analysis, window_, w, w * h_.gof_size, step, graph_, scratch_, options_.threads);
     offsets.push_back(bytes);

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <functional>
@@ -30,6 +31,24 @@ static_assert(kMaxBasisValue == int32_t{1} << 28);
 
 Eigen::Map<const MatrixXd> matrix(const Trajectories& y) {
   return {y.values.data(), 3 * Index{y.n}, Index{y.vertices}};
+}
+
+// f(first, count) for the two halves of `cols` columns, on two threads
+// where `threads` allows: products split so take the same values on any
+// number of threads (each half is one Eigen product, of the same shape).
+template <typename F>
+void in_two_halves(Index cols, unsigned threads, F f) {
+  const Index half = cols / 2;
+  std::vector<std::function<bool()>> tasks;
+  tasks.emplace_back([&] {
+    f(Index{0}, half);
+    return true;
+  });
+  tasks.emplace_back([&] {
+    f(half, cols - half);
+    return true;
+  });
+  run_all(tasks, {}, threads);
 }
 
 struct Quantized {
@@ -260,11 +279,19 @@ uint32_t candidate_count(const WindowAnalysis& a, double step) {
   return count;
 }
 
-WindowAnalysis analyse_window(const Trajectories& y, double keep_step) {
+WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned threads) {
   const Eigen::Map<const MatrixXd> ym = matrix(y);
   const Index rows = ym.rows();
-  MatrixXd cov = MatrixXd::Zero(rows, rows);
-  cov.selfadjointView<Eigen::Lower>().rankUpdate(ym);
+  // Y Y^T as the sum of its two halves' (the vertices split in two).
+  std::array<MatrixXd, 2> halves;
+  in_two_halves(ym.cols(), threads, [&](Index first, Index count) {
+    MatrixXd& h = halves[first == 0 ? 0 : 1];
+    h = MatrixXd::Zero(rows, rows);
+    h.selfadjointView<Eigen::Lower>().rankUpdate(ym.middleCols(first, count));
+  });
+  MatrixXd cov = std::move(halves[0]);
+  cov.triangularView<Eigen::Lower>() += halves[1];
+  halves[1] = MatrixXd();
   Eigen::SelfAdjointEigenSolver<MatrixXd> eig(cov.selfadjointView<Eigen::Lower>());
   cov.resize(0, 0);
   WindowAnalysis a;
@@ -308,7 +335,9 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     // the candidates' least-squares coefficients, which choose_components()
     // turns into their dequantized values.
     Eigen::Map<MatrixXd> bty_map(scratch.products.data(), candidates, vertices);
-    bty_map.noalias() = qb.b.transpose() * ym;
+    in_two_halves(ym.cols(), threads, [&](Index first, Index count) {
+      bty_map.middleCols(first, count).noalias() = qb.b.transpose() * ym.middleCols(first, count);
+    });
     const MatrixXd btb = qb.b.transpose() * qb.b;
     Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
     c = btb.ldlt().solve(bty_map);

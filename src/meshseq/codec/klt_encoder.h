@@ -47,8 +47,9 @@ struct WindowAnalysis {
 // The components code_window() tries at `step` (the leading ones).
 uint32_t candidate_count(const WindowAnalysis& analysis, double step);
 // Holds the vectors of the candidates at `keep_step` (0: all of them).
-// Deterministic: the same trajectories give the same analysis.
-WindowAnalysis analyse_window(const Trajectories& y, double keep_step);
+// Deterministic: the same trajectories give the same analysis, on up to
+// `threads` threads (0: one per core) or one.
+WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned threads);
 
 // A window coded; `basis` and `coefficients` are what its frames are
 // synthesized from (reconstruct_frames()).
