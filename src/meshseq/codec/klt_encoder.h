@@ -18,6 +18,7 @@
 
 #include "meshseq/codec/coding_graph.h"
 #include "meshseq/codec/trajectory_klt.h"
+#include "meshseq/core/huge_pages.h"
 
 namespace meshseq::codec {
 
@@ -26,7 +27,7 @@ namespace meshseq::codec {
 // one copy of the window's frames.
 struct Trajectories {
   uint32_t n = 0, vertices = 0;
-  std::vector<double> values;
+  HugeBuffer<double> values;  // written in full (set_frames()) before it is read
 
   // Sized for n frames (keeps the capacity of a longer window).
   void resize(uint32_t frames, uint32_t vertex_count);
@@ -65,7 +66,7 @@ struct CodedWindow {
 // buffers), sized by the most candidates a window has had, so that trials
 // and windows do not allocate them anew.
 struct KltScratch {
-  std::vector<double> coefficients, products;
+  HugeBuffer<double> coefficients, products;  // each written in full before it is read
   // Room for `candidates` (more than that are allocated anew).
   void reserve(uint32_t candidates, uint32_t vertices);
 };
