@@ -219,7 +219,11 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
   // where b_k^T R cq_k = (B^T Y)_k . cq_k - (B^T B G)_kk with G = Cq Cq^T:
   // products of K x V and K x K matrices, none of 3n x V.
   const Eigen::Map<MatrixXd>& cq = c;
-  const MatrixXd g = cq * cq.transpose();
+  std::array<MatrixXd, 2> g_halves;
+  in_two_halves(cq.cols(), threads, [&](Index first, Index count) {
+    g_halves[first == 0 ? 0 : 1].noalias() = cq.middleCols(first, count) * cq.middleCols(first, count).transpose();
+  });
+  const MatrixXd g = g_halves[0] + g_halves[1];
   const double lambda = static_cast<double>(q) * q * std::log(2.0) / 6.0;
   std::vector<uint32_t> kept;
   for (Index k = 0; k < k_count; ++k) {
@@ -340,7 +344,10 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     });
     const MatrixXd btb = qb.b.transpose() * qb.b;
     Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
-    c = btb.ldlt().solve(bty_map);
+    const Eigen::LDLT<MatrixXd> ldlt(btb);
+    in_two_halves(ym.cols(), threads, [&](Index first, Index count) {
+      c.middleCols(first, count) = ldlt.solve(bty_map.middleCols(first, count));
+    });
     std::vector<double> kept_bits;
     const std::vector<uint32_t> kept = choose_components(qb, bty_map, btb, c, step, graph, threads, &kept_bits);
     const Index k_count = static_cast<Index>(kept.size());
@@ -365,7 +372,10 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
       for (Index v = 0; v < Index{vertices}; ++v) {
         for (Index i = 0; i < k_count; ++i) kty(i, v) = bty_map(kept[static_cast<size_t>(i)], v);
       }
-      kty = kept_btb.ldlt().solve(kty);
+      const Eigen::LDLT<MatrixXd> kept_ldlt(kept_btb);
+      in_two_halves(kty.cols(), threads, [&](Index first, Index count) {
+        kty.middleCols(first, count) = kept_ldlt.solve(kty.middleCols(first, count));
+      });
       basis_bytes = encode_basis(basis);
       const uint32_t first_stream =
           balanced_split(kept_bits, vertices, static_cast<double>(basis.rows) * basis.components);
