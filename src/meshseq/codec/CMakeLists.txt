@@ -25,7 +25,8 @@ if(NOT MESHSEQ_DECODER_ONLY)
     klt_encoder.cpp encoder.cpp)
 endif()
 meshseq_add_test(codec_test SOURCES lifting_test.cpp codec_test.cpp rate/rd_model_test.cpp rate/rate_control_test.cpp
-  codec_real_data_test.cpp robustness_test.cpp spatial_coder_test.cpp model_report_test.cpp LIBS meshseq_lib)
+  codec_real_data_test.cpp robustness_test.cpp spatial_coder_test.cpp model_report_test.cpp klt_encoder_test.cpp
+  LIBS meshseq_lib Eigen3::Eigen)
 meshseq_add_test(api_test SOURCES api_test.cpp LIBS meshseq_lib)
 # The public header compiles alone: only include/ on the path, no fmt, no src/.
 if(MESHSEQ_BUILD_TESTS AND NOT MESHSEQ_DECODER_ONLY)

@@ -6,6 +6,7 @@
 #include <cassert>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <numeric>
 
 #include "meshseq/codec/quantization.h"
@@ -22,6 +23,9 @@ using Eigen::VectorXd;
 
 // Components with coefficients of rms below this many steps are not tried.
 constexpr double kPrefilter = 0.2;
+// Windows keeping the vectors of at most 1 / kPartialFraction of their
+// components find only those (analyse_window()).
+constexpr Index kPartialFraction = 4;
 // Bits a component costs besides its streams (its share of the side
 // information).
 constexpr double kComponentSideBits = 16.0;
@@ -49,6 +53,107 @@ void in_two_halves(Index cols, unsigned threads, F f) {
     return true;
   });
   run_all(tasks, {}, threads);
+}
+
+// Solves (T - sigma I) x = y in place for a symmetric tridiagonal T
+// (diagonal d, off-diagonal e, e[i] = T(i + 1, i)): Gaussian elimination
+// with partial pivoting, a pivot smaller than `tiny` taken as `tiny` (T -
+// sigma I is singular when sigma is an eigenvalue: inverse iteration wants
+// exactly that solve).
+class ShiftedTridiagonal {
+ public:
+  ShiftedTridiagonal(const VectorXd& d, const VectorXd& e, double sigma, double tiny) {
+    const Index n = d.size();
+    u0_.resize(n), u1_.resize(n), u2_.resize(n), l_.resize(n), swapped_.assign(static_cast<size_t>(n), 0);
+    auto pivot = [tiny](double p) { return std::abs(p) >= tiny ? p : (p < 0 ? -tiny : tiny); };
+    // Row k of the elimination, in columns k, k + 1, k + 2.
+    double r0 = d[0] - sigma, r1 = n > 1 ? e[0] : 0.0, r2 = 0.0;
+    for (Index k = 0; k + 1 < n; ++k) {
+      const double c = e[k], a = d[k + 1] - sigma, b = k + 2 < n ? e[k + 1] : 0.0;
+      if (std::abs(r0) >= std::abs(c)) {
+        r0 = pivot(r0);
+        l_[k] = c / r0;
+        u0_[k] = r0, u1_[k] = r1, u2_[k] = r2;
+        r0 = a - l_[k] * r1, r1 = b - l_[k] * r2, r2 = 0.0;
+      } else {
+        swapped_[static_cast<size_t>(k)] = 1;
+        l_[k] = r0 / c;
+        u0_[k] = c, u1_[k] = a, u2_[k] = b;
+        r0 = r1 - l_[k] * a, r1 = r2 - l_[k] * b, r2 = 0.0;
+      }
+    }
+    u0_[n - 1] = pivot(r0);
+  }
+
+  void solve(VectorXd& x) const {
+    const Index n = x.size();
+    for (Index k = 0; k + 1 < n; ++k) {
+      if (swapped_[static_cast<size_t>(k)]) std::swap(x[k], x[k + 1]);
+      x[k + 1] -= l_[k] * x[k];
+    }
+    for (Index k = n - 1; k >= 0; --k) {
+      double v = x[k];
+      if (k + 1 < n) v -= u1_[k] * x[k + 1];
+      if (k + 2 < n) v -= u2_[k] * x[k + 2];
+      x[k] = v / u0_[k];
+    }
+  }
+
+ private:
+  VectorXd u0_, u1_, u2_, l_;
+  std::vector<uint8_t> swapped_;
+};
+
+// The eigenvectors of the symmetric tridiagonal T (d, e as above) for its
+// eigenvalues `lambda` (decreasing), by inverse iteration, as LAPACK's
+// dstein: three solves with T - lambda I from a fixed pseudo-random start,
+// each followed by Gram-Schmidt against the vectors already found in the
+// same cluster (eigenvalues less than 1e-3 ||T|| apart), so that a cluster
+// or a multiple eigenvalue gets an orthonormal set. Columns, in the order
+// of `lambda`. Deterministic.
+MatrixXd tridiagonal_eigenvectors(const VectorXd& d, const VectorXd& e, std::span<const double> lambda) {
+  const Index n = d.size();
+  double norm = 0.0;  // the largest absolute row sum of T
+  for (Index i = 0; i < n; ++i) {
+    norm = std::max(norm, std::abs(d[i]) + (i > 0 ? std::abs(e[i - 1]) : 0.0) + (i + 1 < n ? std::abs(e[i]) : 0.0));
+  }
+  const double tiny = std::max(norm, 1e-300) * std::numeric_limits<double>::epsilon();
+  MatrixXd z(n, static_cast<Index>(lambda.size()));
+  Index cluster = 0;  // the first vector of the current cluster
+  uint64_t seed = 0x9E3779B97F4A7C15ull;
+  auto next_random = [&seed] {  // in [-1, 1), the same sequence everywhere
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(seed >> 11) * 0x1p-52 - 1.0;
+  };
+  VectorXd x(n);
+  for (Index k = 0; k < z.cols(); ++k) {
+    const double sigma = lambda[static_cast<size_t>(k)];
+    if (k > 0 && lambda[static_cast<size_t>(k) - 1] - sigma > 1e-3 * norm) cluster = k;
+    const ShiftedTridiagonal t(d, e, sigma, tiny);
+    for (int attempt = 0;; ++attempt) {
+      for (Index i = 0; i < n; ++i) x[i] = next_random();
+      double length = 0.0;
+      for (int iteration = 0; iteration < 3; ++iteration) {
+        t.solve(x);
+        for (Index j = cluster; j < k; ++j) x -= z.col(j).dot(x) * z.col(j);
+        length = x.norm();
+        if (!(length > 0.0) || !std::isfinite(length)) break;
+        x /= length;
+      }
+      // A start in the span of the cluster's vectors leaves nothing: start
+      // again elsewhere (a unit vector at last, which cannot fail for all).
+      if (length > 0.0 && std::isfinite(length)) break;
+      if (attempt >= 3) {
+        x.setZero();
+        x[(k + attempt) % n] = 1.0;
+        for (Index j = cluster; j < k; ++j) x -= z.col(j).dot(x) * z.col(j);
+        if (x.norm() > 0.0) x /= x.norm();
+        break;
+      }
+    }
+    z.col(k) = x;
+  }
+  return z;
 }
 
 struct Quantized {
@@ -296,24 +401,45 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   MatrixXd cov = std::move(halves[0]);
   cov.triangularView<Eigen::Lower>() += halves[1];
   halves[1] = MatrixXd();
-  Eigen::SelfAdjointEigenSolver<MatrixXd> eig(cov.selfadjointView<Eigen::Lower>());
-  cov.resize(0, 0);
   WindowAnalysis a;
   a.n = y.n;
   a.vertices = y.vertices;
+  // With the vectors of most components kept (one window keeps them all),
+  // Eigen's solver, which finds every vector. With few kept (a few dozen of
+  // hundreds, as each of several windows keeps), only theirs: C scaled to
+  // entries of at most 1 (as Eigen's solver does) and reduced to a
+  // tridiagonal T = Q^T C Q, every eigenvalue of T, the vectors kept by
+  // inverse iteration on T, then Q z; a fraction of the full solver's time
+  // (chicken's 600 x 600 windows keep 36 and 96: 5 and 9 ms, where all the
+  // vectors cost about 90 ms more than the eigenvalues alone).
+  const double scale = cov.triangularView<Eigen::Lower>().toDenseMatrix().cwiseAbs().maxCoeff();
+  if (!(scale > 0.0)) return a;  // no motion at all: no components
+  cov.triangularView<Eigen::Lower>() /= scale;
+  const Eigen::Tridiagonalization<MatrixXd> tri(cov);
+  cov.resize(0, 0);
+  const VectorXd diagonal = tri.diagonal(), off = tri.subDiagonal();
+  Eigen::SelfAdjointEigenSolver<MatrixXd> values;
+  values.computeFromTridiagonal(diagonal, off, Eigen::EigenvaluesOnly);
   // Eigen sorts increasingly; the components with some energy, decreasingly.
+  std::vector<double> lambda;
   for (Index i = rows - 1; i >= 0; --i) {
-    const double e = eig.eigenvalues()[i];
+    const double e = values.eigenvalues()[i];
     if (!(e > 0.0)) break;
-    a.energy.push_back(e);
+    lambda.push_back(e);
+    a.energy.push_back(e * scale);
   }
   a.count = static_cast<uint32_t>(a.energy.size());
   a.stored = candidate_count(a, keep_step);
-  a.vectors.resize(size_t{a.stored} * static_cast<size_t>(rows));
-  for (uint32_t k = 0; k < a.stored; ++k) {
-    const auto col = eig.eigenvectors().col(rows - 1 - k);
-    std::copy(col.data(), col.data() + rows, a.vectors.begin() + static_cast<std::ptrdiff_t>(k * rows));
+  lambda.resize(a.stored);
+  MatrixXd v;
+  if (a.stored <= rows / kPartialFraction) {
+    v = tri.matrixQ() * tridiagonal_eigenvectors(diagonal, off, lambda);
+  } else {
+    Eigen::SelfAdjointEigenSolver<MatrixXd> all;
+    all.computeFromTridiagonal(diagonal, off, Eigen::ComputeEigenvectors);
+    v = tri.matrixQ() * all.eigenvectors().rowwise().reverse().leftCols(a.stored);
   }
+  a.vectors.assign(v.data(), v.data() + v.size());
   return a;
 }
 
