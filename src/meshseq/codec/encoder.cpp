@@ -74,6 +74,9 @@ constexpr double kKltBpvfTolerance = 0.012;
 constexpr int kKltMaxTrials = 10;
 constexpr double kKltMinQuality = -20.0, kKltMaxQuality = 30.0;
 constexpr double kKltBitsPerQuality = 0.31;
+// The error of a kept component, in units of (V + 3n) q^2 / 12
+// (modelled_window_quality()).
+constexpr double kKltModelNoise = 1.09;
 // With more than one window, each keeps between trials the vectors it needs
 // at a step this much finer than the first trial's (or than the one that
 // needed more): a search that goes finer analyses a window again.
@@ -117,6 +120,7 @@ class SequenceEncoder {
   Status commit_windows(WindowTrial trial);
   StatusOr<WindowTrial> search_window_step();
   double first_window_quality() const;
+  double modelled_window_quality() const;
   double max_window_quality() const;
 
   const EncoderOptions& options_;
@@ -143,6 +147,9 @@ class SequenceEncoder {
   int64_t window_read_ = -1;                          // the window in window_
   std::vector<float> originals_chunk_, recon_chunk_;  // a few frames each
   double min_step_ = 0.0;                             // the finest step the format holds for this sequence
+  double spread_sq_ = 0.0;                            // ||G - E(G)||^2, the KG error's denominator
+  double residual_sq_ = 0.0;                          // the windows' energy beyond their components'
+
   uint32_t window_trials_ = 0;
 };
 
@@ -341,7 +348,24 @@ Status SequenceEncoder::code_windows() {
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
     for (double x : window_.values) max_abs = std::max(max_abs, std::abs(x));
+    // The KG error's spread, row by row of the window (a frame's axis: its
+    // values' squares less V times their mean's), and its total energy.
+    double energy = 0.0;
+    {
+      const size_t rows = 3 * size_t{window_.n};
+      std::vector<double> sum(rows, 0.0), squares(rows, 0.0);
+      for (size_t v = 0; v < window_.vertices; ++v) {
+        const double* y = window_.values.data() + v * rows;
+        for (size_t r = 0; r < rows; ++r) sum[r] += y[r], squares[r] += y[r] * y[r];
+      }
+      for (size_t r = 0; r < rows; ++r) {
+        spread_sq_ += squares[r] - sum[r] * sum[r] / window_.vertices;
+        energy += squares[r];
+      }
+    }
     analyses_.push_back(analyse_window(window_, keep_step, options_.threads));
+    for (double e : analyses_.back().energy) energy -= e;
+    residual_sq_ += std::max(0.0, energy);
   }
   // The finest step whose values stay within the format's ranges: the
   // coefficients (at most sqrt(3n) max |x|) within 2^25 steps (the basis's
@@ -438,6 +462,32 @@ Status SequenceEncoder::commit_windows(WindowTrial trial) {
 
 // The search's first guess from the sequences measured (docs/DECISIONS.md):
 // KG 0.15 % and about 1.6 bpvf near Q = 9.4; within the search's range.
+// With --kg, after the analyses: the quality at which a model of the error
+// meets the target. A component of energy e costs min(e, (V + 3n) q^2 / 12)
+// at step q (dropped, or its V coefficients and 3n basis entries quantized
+// with steps of q and about q / sqrt(e)), the energy beyond the components
+// is lost. Bisection on Q (the error falls as Q grows).
+double SequenceEncoder::modelled_window_quality() const {
+  const double target = *options_.target_kg / 100.0;
+  const double diagonal = std::max(h_.bbox_diagonal, 1e-30f);
+  auto error = [&](double quality) {
+    const double q = diagonal * std::exp2(-quality);
+    double d = residual_sq_;
+    for (const WindowAnalysis& a : analyses_) {
+      const double kept = kKltModelNoise * (static_cast<double>(a.vertices) + 3.0 * a.n) * q * q / 12.0;
+      for (double e : a.energy) d += std::min(e, kept);
+    }
+    return spread_sq_ > 0.0 ? std::sqrt(d / spread_sq_) : 0.0;
+  };
+  double lo = kKltMinQuality, hi = max_window_quality();
+  if (!(spread_sq_ > 0.0) || !(hi > lo)) return first_window_quality();
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (error(mid) > target ? lo : hi) = mid;
+  }
+  return hi;
+}
+
 double SequenceEncoder::first_window_quality() const {
   const bool kg = options_.target_kg.has_value();
   const double target = kg ? *options_.target_kg : *options_.target_bpvf;
@@ -489,7 +539,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::search_window_step() {
     }
     return {};
   };
-  double quality = first_window_quality();
+  double quality = kg ? modelled_window_quality() : first_window_quality();
   for (int i = 0; i < kKltMaxTrials; ++i) {
     MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, kKltMinQuality, max_quality)));
     if (std::abs(points.back().g) <= std::log1p(tolerance)) break;
