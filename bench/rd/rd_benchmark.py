@@ -176,7 +176,10 @@ class Bench:
         self.notes = []  # skipped coders and failures, for the summary
         # Date and commit of this run, in every row: with --merge, rows of earlier
         # runs are kept and the tables mark them.
-        self.run = "{} {}".format(datetime.date.today().isoformat(), git_head())
+        # The commit at the start: a commit made while the benchmark runs is not
+        # what it measured.
+        self.date, self.commit = datetime.date.today().isoformat(), git_head()
+        self.run = "{} {}".format(self.date, self.commit)
 
     def log(self, msg):
         print("rd_benchmark: " + msg, flush=True)
@@ -777,7 +780,7 @@ def main():
     command = os.environ.get("RD_BENCHMARK_COMMAND") or " ".join(shlex.quote(a) for a in sys.argv)
     if os.nice(0) > 0 and not command.startswith("nice "):
         command = "nice " + command
-    meta = {"command": command, "date": datetime.date.today().isoformat(), "commit": git_head(),
+    meta = {"command": command, "date": bench.date, "commit": bench.commit,
             "seconds": time.monotonic() - t0, "machine": machine(), "notes": bench.notes,
             "merged": bool(kept)}
     with open(meta_path, "w") as f:
