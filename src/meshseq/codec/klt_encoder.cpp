@@ -431,6 +431,7 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   a.count = static_cast<uint32_t>(a.energy.size());
   a.stored = candidate_count(a, keep_step);
   lambda.resize(a.stored);
+  if (a.stored == 0) return a;  // (Eigen's Householder product is not defined on no columns)
   MatrixXd v;
   if (a.stored <= rows / kPartialFraction) {
     v = tri.matrixQ() * tridiagonal_eigenvectors(diagonal, off, lambda);

@@ -101,6 +101,12 @@ TEST(KltAnalysis, DegenerateWindows) {
   EXPECT_GE(a.stored, 1u);
   expect_eigenpairs(constant, a);
 
+  // A step so coarse that no component is a candidate: energies, no vectors.
+  const WindowAnalysis coarse = analyse_window(constant, 1e30, 2);
+  EXPECT_GE(coarse.count, 1u);
+  EXPECT_EQ(coarse.stored, 0u);
+  EXPECT_TRUE(coarse.vectors.empty());
+
   Trajectories still;
   still.resize(10, 20);
   std::fill(still.values.begin(), still.values.end(), 0.0);
