@@ -121,6 +121,7 @@ class SequenceEncoder {
   StatusOr<WindowTrial> search_window_step();
   double first_window_quality() const;
   double modelled_window_quality() const;
+  double min_window_quality() const;
   double max_window_quality() const;
 
   const EncoderOptions& options_;
@@ -376,8 +377,8 @@ Status SequenceEncoder::code_windows() {
   // The coefficient matrix for the most candidates of a window at the
   // first step coded, before the first trial.
   const float first_step =
-      search ? static_cast<float>(double{diagonal} *
-                                  std::exp2(-std::clamp(first_window_quality(), kKltMinQuality, max_window_quality())))
+      search ? static_cast<float>(double{diagonal} * std::exp2(-std::clamp(first_window_quality(), min_window_quality(),
+                                                                           max_window_quality())))
              : step;
   uint32_t most = 0;
   for (const WindowAnalysis& a : analyses_) most = std::max(most, candidate_count(a, first_step));
@@ -479,7 +480,7 @@ double SequenceEncoder::modelled_window_quality() const {
     }
     return spread_sq_ > 0.0 ? std::sqrt(d / spread_sq_) : 0.0;
   };
-  double lo = kKltMinQuality, hi = max_window_quality();
+  double lo = min_window_quality(), hi = max_window_quality();
   if (!(spread_sq_ > 0.0) || !(hi > lo)) return first_window_quality();
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
@@ -501,6 +502,11 @@ double SequenceEncoder::max_window_quality() const {
   return std::min(kKltMaxQuality, std::log2(std::max(h_.bbox_diagonal, 1e-30f) / min_step_));
 }
 
+// The coarsest: kKltMinQuality, or the finest where the format holds no
+// finer step than that (points far from the origin with a tiny extent: the
+// bounding box's diagonal is then below the finest step the format holds).
+double SequenceEncoder::min_window_quality() const { return std::min(kKltMinQuality, max_window_quality()); }
+
 // The trial that meets --kg or --bpvf over the sequence: error and bits are
 // monotone in the step, smooth in its logarithm; secant steps on
 // Q = -log2(step / diagonal) against the logarithm of the miss, inside the
@@ -511,7 +517,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::search_window_step() {
   const double tolerance = kg ? kKltKgTolerance : kKltBpvfTolerance;
   const double diagonal = std::max(h_.bbox_diagonal, 1e-30f);
   const double vertex_frames = static_cast<double>(h_.vertex_count) * h_.frame_count;
-  const double max_quality = max_window_quality();
+  const double max_quality = max_window_quality(), min_quality = min_window_quality();
   // g(Q): the log of the miss, increasing in Q (finer steps: less error, more bits).
   struct Point {
     double q, g;
@@ -541,7 +547,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::search_window_step() {
   };
   double quality = kg ? modelled_window_quality() : first_window_quality();
   for (int i = 0; i < kKltMaxTrials; ++i) {
-    MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, kKltMinQuality, max_quality)));
+    MESHSEQ_RETURN_IF_ERROR(trial(std::clamp(quality, min_quality, max_quality)));
     if (std::abs(points.back().g) <= std::log1p(tolerance)) break;
     const Point* below = nullptr;
     const Point* above = nullptr;
@@ -562,7 +568,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::search_window_step() {
         }
       }
       quality = last.q - std::clamp(last.g / slope, -6.0, 6.0);
-      if (quality <= kKltMinQuality && last.q <= kKltMinQuality) break;
+      if (quality <= min_quality && last.q <= min_quality) break;
       if (quality >= max_quality && last.q >= max_quality) break;
     }
   }
