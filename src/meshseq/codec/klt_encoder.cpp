@@ -37,19 +37,20 @@ Eigen::Map<const MatrixXd> matrix(const Trajectories& y) {
   return {y.values.data(), 3 * Index{y.n}, Index{y.vertices}};
 }
 
-// f(first, count) for the two halves of `cols` columns, on two threads
-// where `threads` allows: products split so take the same values on any
-// number of threads (each half is one Eigen product, of the same shape).
+// f(h, first, count) for the two halves h = 0, 1 of `cols` columns (the
+// first of cols / 2, possibly none), on two threads where `threads`
+// allows: products split so take the same values on any number of threads
+// (each half is one Eigen product, of the same shape).
 template <typename F>
 void in_two_halves(Index cols, unsigned threads, F f) {
   const Index half = cols / 2;
   std::vector<std::function<bool()>> tasks;
   tasks.emplace_back([&] {
-    f(Index{0}, half);
+    f(0, Index{0}, half);
     return true;
   });
   tasks.emplace_back([&] {
-    f(half, cols - half);
+    f(1, half, cols - half);
     return true;
   });
   run_all(tasks, {}, threads);
@@ -325,8 +326,8 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
   // products of K x V and K x K matrices, none of 3n x V.
   const Eigen::Map<MatrixXd>& cq = c;
   std::array<MatrixXd, 2> g_halves;
-  in_two_halves(cq.cols(), threads, [&](Index first, Index count) {
-    g_halves[first == 0 ? 0 : 1].noalias() = cq.middleCols(first, count) * cq.middleCols(first, count).transpose();
+  in_two_halves(cq.cols(), threads, [&](int h, Index first, Index count) {
+    g_halves[h].noalias() = cq.middleCols(first, count) * cq.middleCols(first, count).transpose();
   });
   const MatrixXd g = g_halves[0] + g_halves[1];
   const double lambda = static_cast<double>(q) * q * std::log(2.0) / 6.0;
@@ -393,8 +394,8 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   const Index rows = ym.rows();
   // Y Y^T as the sum of its two halves' (the vertices split in two).
   std::array<MatrixXd, 2> halves;
-  in_two_halves(ym.cols(), threads, [&](Index first, Index count) {
-    MatrixXd& h = halves[first == 0 ? 0 : 1];
+  in_two_halves(ym.cols(), threads, [&](int half, Index first, Index count) {
+    MatrixXd& h = halves[half];
     h = MatrixXd::Zero(rows, rows);
     h.selfadjointView<Eigen::Lower>().rankUpdate(ym.middleCols(first, count));
   });
@@ -466,13 +467,13 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     // the candidates' least-squares coefficients, which choose_components()
     // turns into their dequantized values.
     Eigen::Map<MatrixXd> bty_map(scratch.products.data(), candidates, vertices);
-    in_two_halves(ym.cols(), threads, [&](Index first, Index count) {
+    in_two_halves(ym.cols(), threads, [&](int, Index first, Index count) {
       bty_map.middleCols(first, count).noalias() = qb.b.transpose() * ym.middleCols(first, count);
     });
     const MatrixXd btb = qb.b.transpose() * qb.b;
     Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
     const Eigen::LDLT<MatrixXd> ldlt(btb);
-    in_two_halves(ym.cols(), threads, [&](Index first, Index count) {
+    in_two_halves(ym.cols(), threads, [&](int, Index first, Index count) {
       c.middleCols(first, count) = ldlt.solve(bty_map.middleCols(first, count));
     });
     std::vector<double> kept_bits;
@@ -500,7 +501,7 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
         for (Index i = 0; i < k_count; ++i) kty(i, v) = bty_map(kept[static_cast<size_t>(i)], v);
       }
       const Eigen::LDLT<MatrixXd> kept_ldlt(kept_btb);
-      in_two_halves(kty.cols(), threads, [&](Index first, Index count) {
+      in_two_halves(kty.cols(), threads, [&](int, Index first, Index count) {
         kty.middleCols(first, count) = kept_ldlt.solve(kty.middleCols(first, count));
       });
       basis_bytes = encode_basis(basis);

@@ -101,6 +101,13 @@ TEST(KltAnalysis, DegenerateWindows) {
   EXPECT_GE(a.stored, 1u);
   expect_eigenpairs(constant, a);
 
+  // One vertex: the first of the two halves the covariance is summed from
+  // has no columns.
+  Trajectories one;
+  one.resize(7, 1);
+  for (uint32_t i = 0; i < 21; ++i) one.values[i] = std::sin(0.7 * i) + 0.1 * i;
+  for (double step : {0.0, 1e-3}) expect_eigenpairs(one, analyse_window(one, step, 2));
+
   // A step so coarse that no component is a candidate: energies, no vectors.
   const WindowAnalysis coarse = analyse_window(constant, 1e30, 2);
   EXPECT_GE(coarse.count, 1u);
