@@ -262,7 +262,16 @@ export class MSQLoader extends Loader {
     try {
       const { header, faces } = await pool.submit(file, 'open').promise;
       player = new MSQPlayer(pool.source(file), header, faces, { name });
-      await player.seekFrame(0);
+      // Until the first frame shows, a failure is this load's error (the seek
+      // rejects with it): another GOF decoded ahead that fails meanwhile (a
+      // lifting file's next GOF needs this one's LF stream) is not logged.
+      const quiet = () => {};
+      player.addEventListener('error', quiet);
+      try {
+        await player.seekFrame(0);
+      } finally {
+        player.removeEventListener('error', quiet);
+      }
       return player;
     } catch (err) {
       if (player) player.dispose();
