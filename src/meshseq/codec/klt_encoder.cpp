@@ -38,21 +38,26 @@ Eigen::Map<const MatrixXd> matrix(const Trajectories& y) {
 }
 
 // f(h, first, count) for the two halves h = 0, 1 of `cols` columns (the
-// first of cols / 2, possibly none), on two threads where `threads`
-// allows: products split so take the same values on any number of threads
-// (each half is one Eigen product, of the same shape).
+// first of cols / 2), on two threads where `threads` allows: products split
+// so take the same values on any number of threads (each half is one Eigen
+// product, of the same shape). A half without columns (one vertex) is not
+// called: Eigen's products divide by their inner size.
 template <typename F>
 void in_two_halves(Index cols, unsigned threads, F f) {
   const Index half = cols / 2;
   std::vector<std::function<bool()>> tasks;
-  tasks.emplace_back([&] {
-    f(0, Index{0}, half);
-    return true;
-  });
-  tasks.emplace_back([&] {
-    f(1, half, cols - half);
-    return true;
-  });
+  if (half > 0) {
+    tasks.emplace_back([&] {
+      f(0, Index{0}, half);
+      return true;
+    });
+  }
+  if (cols - half > 0) {
+    tasks.emplace_back([&] {
+      f(1, half, cols - half);
+      return true;
+    });
+  }
   run_all(tasks, {}, threads);
 }
 
@@ -325,7 +330,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
   // where b_k^T R cq_k = (B^T Y)_k . cq_k - (B^T B G)_kk with G = Cq Cq^T:
   // products of K x V and K x K matrices, none of 3n x V.
   const Eigen::Map<MatrixXd>& cq = c;
-  std::array<MatrixXd, 2> g_halves;
+  std::array<MatrixXd, 2> g_halves = {MatrixXd::Zero(k_count, k_count), MatrixXd::Zero(k_count, k_count)};
   in_two_halves(cq.cols(), threads, [&](int h, Index first, Index count) {
     g_halves[h].noalias() = cq.middleCols(first, count) * cq.middleCols(first, count).transpose();
   });
@@ -393,11 +398,9 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   const Eigen::Map<const MatrixXd> ym = matrix(y);
   const Index rows = ym.rows();
   // Y Y^T as the sum of its two halves' (the vertices split in two).
-  std::array<MatrixXd, 2> halves;
+  std::array<MatrixXd, 2> halves = {MatrixXd::Zero(rows, rows), MatrixXd::Zero(rows, rows)};
   in_two_halves(ym.cols(), threads, [&](int half, Index first, Index count) {
-    MatrixXd& h = halves[half];
-    h = MatrixXd::Zero(rows, rows);
-    h.selfadjointView<Eigen::Lower>().rankUpdate(ym.middleCols(first, count));
+    halves[half].selfadjointView<Eigen::Lower>().rankUpdate(ym.middleCols(first, count));
   });
   MatrixXd cov = std::move(halves[0]);
   cov.triangularView<Eigen::Lower>() += halves[1];

@@ -102,10 +102,11 @@ TEST(KltAnalysis, DegenerateWindows) {
   expect_eigenpairs(constant, a);
 
   // One vertex: the first of the two halves the covariance is summed from
-  // has no columns.
+  // has no columns (and 90 rows: large enough for Eigen's blocked products,
+  // which divide by the inner size).
   Trajectories one;
-  one.resize(7, 1);
-  for (uint32_t i = 0; i < 21; ++i) one.values[i] = std::sin(0.7 * i) + 0.1 * i;
+  one.resize(30, 1);
+  for (uint32_t i = 0; i < 90; ++i) one.values[i] = std::sin(0.7 * i) + 0.1 * i;
   for (double step : {0.0, 1e-3}) expect_eigenpairs(one, analyse_window(one, step, 2));
 
   // A step so coarse that no component is a candidate: energies, no vectors.
