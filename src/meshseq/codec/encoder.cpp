@@ -348,16 +348,19 @@ Status SequenceEncoder::code_windows() {
   double max_abs = 0.0;
   for (uint32_t w = 0; w < h_.gof_count(); ++w) {
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
-    for (double x : window_.values) max_abs = std::max(max_abs, std::abs(x));
-    // The KG error's spread, row by row of the window (a frame's axis: its
-    // values' squares less V times their mean's), and its total energy.
+    // In one pass over the window: its largest value, the KG error's
+    // spread row by row (a frame's axis: its values' squares less V times
+    // their mean's), and its total energy.
     double energy = 0.0;
     {
       const size_t rows = 3 * size_t{window_.n};
       std::vector<double> sum(rows, 0.0), squares(rows, 0.0);
       for (size_t v = 0; v < window_.vertices; ++v) {
         const double* y = window_.values.data() + v * rows;
-        for (size_t r = 0; r < rows; ++r) sum[r] += y[r], squares[r] += y[r] * y[r];
+        for (size_t r = 0; r < rows; ++r) {
+          sum[r] += y[r], squares[r] += y[r] * y[r];
+          max_abs = std::max(max_abs, std::abs(y[r]));
+        }
       }
       for (size_t r = 0; r < rows; ++r) {
         spread_sq_ += squares[r] - sum[r] * sum[r] / window_.vertices;

@@ -132,7 +132,11 @@ MatrixXd tridiagonal_eigenvectors(const VectorXd& d, const VectorXd& e, std::spa
     return static_cast<double>(seed >> 11) * 0x1p-52 - 1.0;
   };
   VectorXd x(n);
-  for (Index k = 0; k < z.cols(); ++k) {
+  Index k = 0;
+  auto orthogonalize = [&] {  // against the cluster's vectors found so far
+    for (Index j = cluster; j < k; ++j) x -= z.col(j).dot(x) * z.col(j);
+  };
+  for (; k < z.cols(); ++k) {
     const double sigma = lambda[static_cast<size_t>(k)];
     if (k > 0 && lambda[static_cast<size_t>(k) - 1] - sigma > 1e-3 * norm) cluster = k;
     const ShiftedTridiagonal t(d, e, sigma, tiny);
@@ -141,7 +145,7 @@ MatrixXd tridiagonal_eigenvectors(const VectorXd& d, const VectorXd& e, std::spa
       double length = 0.0;
       for (int iteration = 0; iteration < 3; ++iteration) {
         t.solve(x);
-        for (Index j = cluster; j < k; ++j) x -= z.col(j).dot(x) * z.col(j);
+        orthogonalize();
         length = x.norm();
         if (!(length > 0.0) || !std::isfinite(length)) break;
         x /= length;
@@ -152,7 +156,7 @@ MatrixXd tridiagonal_eigenvectors(const VectorXd& d, const VectorXd& e, std::spa
       if (attempt >= 3) {
         x.setZero();
         x[(k + attempt) % n] = 1.0;
-        for (Index j = cluster; j < k; ++j) x -= z.col(j).dot(x) * z.col(j);
+        orthogonalize();
         if (x.norm() > 0.0) x /= x.norm();
         break;
       }
