@@ -192,7 +192,11 @@ export class MsqFile {
 
   // Decodes GOF g: { g, first, frames, positions }, positions a Float32Array of
   // frames x vertices x 3 (vertex i of local frame t at 3 (t V + i)).
-  decodeGof(g) {
+  // options.into: a Float32Array to reuse; when it holds the GOF, positions is
+  // its view of the first frames x vertices x 3 floats, and no memory is
+  // allocated (a player recycling the buffers of GOFs it dropped). Otherwise
+  // positions is a new array.
+  decodeGof(g, { into } = {}) {
     this.#check();
     if (!Number.isInteger(g) || g < 0 || g >= this.header.gofCount) {
       throw new MsqError(`${this.name}: GOF ${g} of ${this.header.gofCount}`);
@@ -205,7 +209,14 @@ export class MsqFile {
     const first = u32[this.#out(1) >>> 2];
     const frames = u32[this.#out(2) >>> 2];
     const n = frames * 3 * this.header.vertices;
-    const positions = this.m.HEAPF32.slice(ptr >>> 2, (ptr >>> 2) + n);
+    const decoded = this.m.HEAPF32.subarray(ptr >>> 2, (ptr >>> 2) + n);
+    let positions;
+    if (into instanceof Float32Array && into.length >= n) {
+      positions = into.subarray(0, n);
+      positions.set(decoded);
+    } else {
+      positions = decoded.slice();
+    }
     return { g, first, frames, positions };
   }
 

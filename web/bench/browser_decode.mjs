@@ -31,10 +31,14 @@ try {
   const result = await page.evaluate(async ({ msqUrl, runs }) => {
     const { MsqFile } = await import('/msq.js');
     const bytes = await (await fetch(msqUrl)).arrayBuffer();
+    let into = null;  // reused, as node_decode.mjs does
     const once = async () => {
       const start = performance.now();
       const f = await MsqFile.open(bytes);
-      for (let g = 0; g < f.header.gofCount; ++g) f.decodeGof(g);
+      for (let g = 0; g < f.header.gofCount; ++g) {
+        const { positions } = f.decodeGof(g, { into });
+        if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
+      }
       const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices };
       f.close();
       return r;

@@ -11,10 +11,18 @@ const runs = Number(runsArg ?? 5);
 const b = fs.readFileSync(file);
 const bytes = b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
 
+// The positions go into one array, reused from GOF to GOF and run to run, as
+// a player recycles the buffers of the GOFs it dropped (a fresh array per GOF
+// costs its page faults: chicken 31 -> 47 ms here).
+let into = null;
+
 async function once() {
   const start = performance.now();
   const f = await MsqFile.open(bytes);
-  for (let g = 0; g < f.header.gofCount; ++g) f.decodeGof(g);
+  for (let g = 0; g < f.header.gofCount; ++g) {
+    const { positions } = f.decodeGof(g, { into });
+    if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
+  }
   const seconds = (performance.now() - start) / 1000;
   const { frames, vertices } = f.header;
   f.close();

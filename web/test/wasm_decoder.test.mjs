@@ -110,6 +110,29 @@ test('sample: GOFs decode the same in any order', async (t) => {
   }
 });
 
+test('sample: decodeGof into a reused array fills a view of it with the same bits', async (t) => {
+  if (!need(t, 'sample.msq', 'run web/test/prepare.sh')) return;
+  const file = await MsqFile.open(arrayBuffer(path.join(dir, 'sample.msq')));
+  try {
+    const n = 3 * file.header.vertices;
+    const into = new Float32Array(file.header.gofSize * n + 5);
+    const small = new Float32Array(n);
+    for (let g = 0; g < file.header.gofCount; ++g) {
+      const fresh = file.decodeGof(g);
+      const reused = file.decodeGof(g, { into });
+      assert.equal(reused.positions.buffer, into.buffer, `GOF ${g}: a view of the array given`);
+      assert.equal(reused.positions.length, fresh.frames * n);
+      assertSameBits(reused.positions, fresh.positions, file.header.vertices, `GOF ${g} into a reused array`);
+      // Too small (or not a Float32Array): a new array, as without the option.
+      const copied = file.decodeGof(g, { into: fresh.frames > 1 ? small : new Float64Array(fresh.frames * n) });
+      assert.notEqual(copied.positions.buffer, small.buffer);
+      assertSameBits(copied.positions, fresh.positions, file.header.vertices, `GOF ${g}, array too small`);
+    }
+  } finally {
+    file.close();
+  }
+});
+
 test('damaged files are refused with a message, never a crash', async (t) => {
   if (!need(t, 'sample.msq', 'run web/test/prepare.sh')) return;
   const good = new Uint8Array(arrayBuffer(path.join(dir, 'sample.msq')));
