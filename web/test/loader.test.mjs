@@ -233,12 +233,15 @@ test('looping a 100-GOF file three times: memory stays at a few GOFs', { timeout
     `(${mb(info.fileBytes)} MB for the whole file); page memory after GC at load: JS ${mb(base.js)} MB + ArrayBuffers ${mb(base.buffers)} MB`);
   for (const s of samples) {
     console.log(`  after loop ${s.loop}: JS ${mb(s.js)} MB + ArrayBuffers ${mb(s.buffers)} MB; ` +
-      `GOFs decoded ${s.stats.decodedGofs}, held ${s.stats.cachedGofs} (at most ${s.stats.maxCachedGofs}), waits ${s.stats.waits}`);
+      `GOFs decoded ${s.stats.decodedGofs} (${s.stats.reusedBuffers} into a dropped GOF's array), held ${s.stats.cachedGofs} (at most ${s.stats.maxCachedGofs}), waits ${s.stats.waits}`);
   }
   const last = samples.at(-1);
   const lookahead = await page.evaluate(() => player.lookahead);
   assert.ok(last.stats.maxCachedGofs <= lookahead + 2, JSON.stringify(last.stats));
   assert.ok(last.stats.decodedGofs >= 3 * info.gofs, 'every GOF decoded again each loop');
+  // The GOFs dropped give their arrays to the next decodes: all but the first
+  // few (one per GOF the window holds and per decode in flight) reuse one.
+  assert.ok(last.stats.reusedBuffers >= last.stats.decodedGofs - 2 * (lookahead + 2), JSON.stringify(last.stats));
   for (const s of samples) {
     // The same few GOFs held as at load, give or take the window's size;
     // never more after the third loop than after the first: nothing accumulates.

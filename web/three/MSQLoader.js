@@ -81,14 +81,25 @@ class DecoderPool {
   }
 
   addFile(bytes, name) {
-    const file = { id: this.nextId++, bytes, name };
+    // spare: ArrayBuffers of GOFs the file's player dropped, for the next
+    // decodes to write into (no allocation, no page faults per GOF).
+    const file = { id: this.nextId++, bytes, name, spare: [] };
     this.files.add(file);
     return file;
   }
 
   // The decoder interface MSQPlayer reads through.
   source(file) {
-    return { decode: (g) => this.submit(file, 'decode', { g }), close: () => this.closeFile(file) };
+    return {
+      decode: (g) => this.submit(file, 'decode', { g }),
+      // The positions of a decoded GOF the caller no longer reads.
+      recycle: (positions) => {
+        if (this.files.has(file) && positions?.buffer?.byteLength > 0 && file.spare.length < 2 * this.limit) {
+          file.spare.push(positions.buffer);
+        }
+      },
+      close: () => this.closeFile(file),
+    };
   }
 
   submit(file, type, args = {}) {
@@ -115,6 +126,7 @@ class DecoderPool {
 
   closeFile(file) {
     if (!this.files.delete(file)) return;
+    file.spare = [];
     for (const task of this.queue.filter((t) => t.file === file)) task.cancel();
     for (const w of this.workers) {
       if (w.files.delete(file.id)) w.worker.postMessage({ type: 'close', file: file.id });
@@ -180,7 +192,10 @@ class DecoderPool {
       // The bytes are copied (structured clone): the loader keeps its copy for other workers.
       w.worker.postMessage({ type: 'open', task: task.type === 'open' ? task.id : 0, file: file.id, name: file.name, buffer: file.bytes });
     }
-    if (task.type === 'decode') w.worker.postMessage({ type: 'decode', task: task.id, file: file.id, g: task.g });
+    if (task.type === 'decode') {
+      const into = file.spare.pop();
+      w.worker.postMessage({ type: 'decode', task: task.id, file: file.id, g: task.g, into }, into ? [into] : []);
+    }
   }
 }
 

@@ -18,8 +18,10 @@
 // At a whole frame both modes show the decoded positions unchanged.
 //
 // The decoder is any object with decode(g) -> { promise, cancel() } (promise
-// of { g, first, frames, positions: Float32Array frames x V x 3 }) and close();
-// MSQLoader passes its worker pool.
+// of { g, first, frames, positions: Float32Array frames x V x 3 }) and close(),
+// and optionally recycle(positions), which gets the arrays of the GOFs dropped
+// (decoded GOFs may then come with reused: true); MSQLoader passes its worker
+// pool.
 import {
   BufferAttribute,
   BufferGeometry,
@@ -82,7 +84,7 @@ export class MSQPlayer extends EventDispatcher {
     this._shownNormals = false;
     this._waiters = [];  // seeks waiting for their frame: { resolve, reject }
     this._disposed = false;
-    this._stats = { decodedGofs: 0, droppedGofs: 0, maxCachedGofs: 0, maxPendingGofs: 0, decodeMs: 0, waits: 0 };
+    this._stats = { decodedGofs: 0, droppedGofs: 0, reusedBuffers: 0, maxCachedGofs: 0, maxPendingGofs: 0, decodeMs: 0, waits: 0 };
   }
 
   get geometry() {
@@ -117,7 +119,8 @@ export class MSQPlayer extends EventDispatcher {
   }
 
   // Counters of the streaming: GOFs held decoded and in decoding now, and
-  // over the player's life.
+  // over the player's life (reusedBuffers: GOFs decoded into the array of one
+  // dropped).
   get stats() {
     return { ...this._stats, cachedGofs: this._cache.size, pendingGofs: this._pending.size };
   }
@@ -219,10 +222,13 @@ export class MSQPlayer extends EventDispatcher {
   // Drops what left the window, requests what entered it.
   _schedule() {
     const want = this._window();
-    for (const g of this._cache.keys()) {
+    for (const [g, gof] of this._cache) {
       if (!want.includes(g)) {
         this._cache.delete(g);
         this._stats.droppedGofs += 1;
+        // Its frames were copied into the geometry when shown: its array can
+        // take a later GOF (a decoder without recycle() lets it go).
+        this._decoder.recycle?.(gof.positions);
       }
     }
     for (const [g, task] of this._pending) {
@@ -246,6 +252,7 @@ export class MSQPlayer extends EventDispatcher {
         this._pending.delete(g);
         this._stats.decodedGofs += 1;
         this._stats.decodeMs += gof.ms ?? 0;
+        if (gof.reused) this._stats.reusedBuffers += 1;
         this._cache.set(g, gof);
         this._stats.maxCachedGofs = Math.max(this._stats.maxCachedGofs, this._cache.size);
         this._present();

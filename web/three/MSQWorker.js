@@ -5,10 +5,10 @@
 // In:  { type: 'init', decoder: { js, wasm } }          URLs of msq.js and msq_wasm.wasm
 //      { type: 'open', task, file, name, buffer }       task 0: no reply (a file that
 //                                                       another worker opened first)
-//      { type: 'decode', task, file, g }
+//      { type: 'decode', task, file, g, into }             into: an ArrayBuffer to reuse, or undefined
 //      { type: 'close', file }
 // Out: { task, result } or { task, error }              error: the decoder's one line
-//      open -> { header, faces }, decode -> { g, first, frames, positions, ms }
+//      open -> { header, faces }, decode -> { g, first, frames, positions, reused, ms }
 let decoder = null;  // Promise of the msq.js module, its WASM loaded
 const files = new Map();  // file id -> MsqFile, or the Error its open threw
 let chain = Promise.resolve();
@@ -63,8 +63,10 @@ async function run(msg) {
       if (file instanceof Error) throw file;
       if (!file) throw new Error(`file ${msg.file} is not open in this worker`);
       const start = performance.now();
-      const gof = file.decodeGof(msg.g);
-      return { result: { ...gof, ms: performance.now() - start }, transfer: [gof.positions.buffer] };
+      // msg.into: the buffer of a GOF the player dropped, written into when large enough.
+      const gof = file.decodeGof(msg.g, { into: msg.into ? new Float32Array(msg.into) : undefined });
+      const reused = msg.into !== undefined && gof.positions.buffer === msg.into;
+      return { result: { ...gof, reused, ms: performance.now() - start }, transfer: [gof.positions.buffer] };
     }
     case 'close': {
       const file = files.get(msg.file);
