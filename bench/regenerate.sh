@@ -10,7 +10,7 @@
 #                 MESHSEQ_BASELINE_BIN (an older build) where that is set
 #   memory        peak RSS of chicken's 400 frames against its first and last 200 (3 min)
 #   latency       build/bench/bench_latency: open to the first frame, seeks (timing; 1 min)
-#   wasm          web/bench/run.sh 9 and the native decoder on one core (timing; 2 min)
+#   wasm          web/bench/run.sh 9: native, Node and Chromium, threads and one (timing; 4 min)
 #   connectivity  build/bench/bench_connectivity --table-only (timing; 1 min)
 #   rate          bench/rate_control.sh sweep (15 min)
 #   uniform       bench/rate_control.sh uniform (20 min)
@@ -181,23 +181,14 @@ if wanted wasm; then
   scripts/build_wasm.sh >/dev/null
   rm -rf "$build/web-bench"
   engines=$(web/bench/run.sh 9)
-  native="| sequence | native on one core, M vertices/s |"$'\n'"| --- | ---: |"
-  for msq in "$build"/web-bench/*.msq; do
-    mv=$(taskset -c 0 "$build/web/msq_decode_bench" "$msq" 9 |
-      python3 -c 'import json, sys; print("%.2f" % json.load(sys.stdin)["mvertices_per_second"])')
-    native+=$'\n'"| $(basename "$msq" .msq) | $mv |"
-  done
   section wasm <<EOF
 Command:
 
     scripts/build.sh && scripts/build_wasm.sh && rm -rf build/web-bench && web/bench/run.sh 9
-    taskset -c 0 build/web/msq_decode_bench build/web-bench/NAME.msq 9    # native, one core
 
 $(run_line) Node $(node --version); $(chromium --version 2>/dev/null | head -1).
 
 $engines
-
-$native
 EOF
 fi
 

@@ -130,7 +130,8 @@ EOF
     "$python" - "$url" "$viewer" <<'EOF' || status=1
 import sys, urllib.request
 url, root = sys.argv[1], sys.argv[2]
-for f in ["index.html", "viewer.js", "three/MSQLoader.js", "dist/msq_wasm.wasm", "node_modules/three/build/three.module.js"]:
+for f in ["index.html", "viewer.js", "three/MSQLoader.js", "dist/msq_wasm.wasm", "dist/mt/msq_wasm_mt.mjs",
+          "dist/mt/msq_wasm_mt.wasm", "node_modules/three/build/three.module.js"]:
     body = urllib.request.urlopen(url + f, timeout=10).read()
     assert body == open(f"{root}/{f}", "rb").read(), f
 print("meshseq view: the installed viewer's files served")

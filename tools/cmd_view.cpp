@@ -103,6 +103,7 @@ ServedFiles viewer_files(const fs::path& root) {
   add_folder(files, root, "", {".html", ".js", ".css", ".svg", ".png"}, false);
   add_folder(files, root, "three", {".js"}, false);
   add_folder(files, root, "dist", {".js", ".wasm"}, false);
+  add_folder(files, root, "dist/mt", {".mjs", ".js", ".wasm"}, false);
   add_folder(files, root, "node_modules/three/build", {".js"}, false);
   add_folder(files, root, "node_modules/three/examples/jsm", {".js"}, true);
   return files;

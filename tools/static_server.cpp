@@ -267,7 +267,8 @@ void StaticServer::respond(int fd, const std::string& head) {
   }
   const std::string response_head = fmt::format(
       "HTTP/1.1 200 OK\r\nContent-Type: {}\r\nContent-Length: {}\r\nCache-Control: no-store\r\n"
-      "X-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n",
+      "X-Content-Type-Options: nosniff\r\nCross-Origin-Opener-Policy: same-origin\r\n"
+      "Cross-Origin-Embedder-Policy: require-corp\r\nConnection: close\r\n\r\n",
       it->second.content_type, st.st_size);
   if (send_all(fd, response_head) && method == "GET") {
     std::vector<char> chunk(1 << 16);

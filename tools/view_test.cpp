@@ -117,8 +117,9 @@ TEST(StaticServer, Helpers) {
 void make_fake_viewer(const std::filesystem::path& root) {
   for (const char* f :
        {"index.html", "viewer.js", "msq.js", "three/MSQLoader.js", "three/MSQPlayer.js", "three/MSQWorker.js",
-        "three/pack_decoder.mjs", "dist/msq_wasm.js", "dist/msq_wasm.wasm", "node_modules/three/build/three.module.js",
-        "node_modules/three/examples/jsm/controls/OrbitControls.js"}) {
+        "three/pack_decoder.mjs", "dist/msq_wasm.js", "dist/msq_wasm.wasm", "dist/mt/msq_wasm_mt.mjs",
+        "dist/mt/msq_wasm_mt.worker.js", "dist/mt/msq_wasm_mt.wasm", "dist/mt/package.json",
+        "node_modules/three/build/three.module.js", "node_modules/three/examples/jsm/controls/OrbitControls.js"}) {
     std::filesystem::create_directories((root / f).parent_path());
     testing::write_bytes((root / f).string(), {'/', '/', ' ', static_cast<uint8_t>(f[0])});
   }
@@ -190,6 +191,16 @@ TEST(ViewCommand, ServesTheViewerAndTheFiles) {
   EXPECT_EQ(http(port, "GET", "/dist/msq_wasm.wasm").body, bytes_of(dir.file("viewer/dist/msq_wasm.wasm")));
   Response r = http(port, "GET", "/dist/msq_wasm.wasm");
   EXPECT_NE(r.head.find("application/wasm"), std::string::npos);
+  // Cross-origin isolated pages (SharedArrayBuffer: the threaded decoder).
+  EXPECT_NE(r.head.find("Cross-Origin-Opener-Policy: same-origin\r\n"), std::string::npos) << r.head;
+  EXPECT_NE(r.head.find("Cross-Origin-Embedder-Policy: require-corp\r\n"), std::string::npos) << r.head;
+  // The threaded variant, its pool workers' script, not its package.json.
+  r = http(port, "GET", "/dist/mt/msq_wasm_mt.mjs");
+  EXPECT_EQ(r.body, bytes_of(dir.file("viewer/dist/mt/msq_wasm_mt.mjs")));
+  EXPECT_NE(r.head.find("text/javascript"), std::string::npos);
+  EXPECT_EQ(http(port, "GET", "/dist/mt/msq_wasm_mt.worker.js").status, 200);
+  EXPECT_EQ(http(port, "GET", "/dist/mt/msq_wasm_mt.wasm").status, 200);
+  EXPECT_EQ(http(port, "GET", "/dist/mt/package.json").status, 404);
   EXPECT_EQ(http(port, "GET", "/node_modules/three/examples/jsm/controls/OrbitControls.js").status, 200);
   EXPECT_EQ(http(port, "GET", "/three/MSQWorker.js").body, bytes_of(dir.file("viewer/three/MSQWorker.js")));
   EXPECT_EQ(http(port, "GET", "/three/pack_decoder.mjs").status, 404);

@@ -33,7 +33,8 @@ endif()
 # cmake --install: the viewer in share/meshseq/viewer, where the installed
 # `meshseq view` looks first (<prefix>/bin/../share/meshseq/viewer): the
 # page and its scripts, the three.js loader (three/) and its example page
-# (examples/), the WASM decoder (dist/, from scripts/build_wasm.sh), and the
+# (examples/), the WASM decoder (dist/ and its threaded variant dist/mt/, from
+# scripts/build_wasm.sh), and the
 # part of three.js the viewer imports (from web/node_modules, npm ci). The
 # built parts are installed when they are there (else `meshseq view` says
 # what is missing); examples/test_install.sh checks that every import of the
@@ -44,6 +45,8 @@ install(FILES three/MSQLoader.js three/MSQPlayer.js three/MSQWorker.js three/REA
         DESTINATION ${MESHSEQ_VIEWER_DIR}/three)
 install(FILES examples/index.html DESTINATION ${MESHSEQ_VIEWER_DIR}/examples)
 install(FILES dist/msq_wasm.js dist/msq_wasm.wasm DESTINATION ${MESHSEQ_VIEWER_DIR}/dist OPTIONAL)
+install(FILES dist/mt/msq_wasm_mt.mjs dist/mt/msq_wasm_mt.worker.js dist/mt/msq_wasm_mt.wasm dist/mt/package.json
+        DESTINATION ${MESHSEQ_VIEWER_DIR}/dist/mt OPTIONAL)
 set(_three_files LICENSE package.json build/three.module.js build/three.core.js
     examples/jsm/controls/OrbitControls.js examples/jsm/loaders/GLTFLoader.js
     examples/jsm/utils/BufferGeometryUtils.js examples/jsm/utils/SkeletonUtils.js)

@@ -24,23 +24,43 @@ export class MsqError extends Error {
   }
 }
 
-let decoderPromise = null;
+// The decoder is built in two variants (scripts/build_wasm.sh): one thread
+// (dist/msq_wasm.*), and threads (dist/mt/msq_wasm_mt.*), which need shared
+// memory: Node, or a page or worker that is cross-origin isolated (meshseq
+// view serves its pages so).
+const decoderPromises = new Map();  // 'threads' | 'one' -> Promise of the module
 
-// Loads and instantiates the WASM decoder once (later calls share it).
-// options.wasmUrl overrides the location of msq_wasm.wasm.
-export function loadDecoder(options = {}) {
-  if (!decoderPromise) {
-    decoderPromise = instantiate(options).catch((err) => {
-      decoderPromise = null;
-      throw err;
-    });
-  }
-  return decoderPromise;
+function threadsPossible() {
+  return typeof SharedArrayBuffer === 'function' && (isNode || globalThis.crossOriginIsolated === true);
 }
 
-async function instantiate({ wasmUrl } = {}) {
-  const glueUrl = new URL('./dist/msq_wasm.js', import.meta.url);
-  const binaryUrl = wasmUrl ? new URL(wasmUrl, import.meta.url) : new URL('./dist/msq_wasm.wasm', import.meta.url);
+// Loads and instantiates the WASM decoder once per variant (later calls share
+// it). options.wasmUrl overrides the location of msq_wasm.wasm (the threaded
+// variant's is looked for in mt/msq_wasm_mt.wasm beside it); options.threads: false
+// for the one-thread variant even where threads are possible. When the
+// threaded variant cannot start (not built, not served, a pool worker that
+// fails), the one-thread variant is used. The module's `threads` is the
+// number of threads its decoders use.
+export function loadDecoder(options = {}) {
+  const key = options.threads !== false && threadsPossible() ? 'threads' : 'one';
+  if (!decoderPromises.has(key)) {
+    const loaded = key === 'threads'
+      ? instantiate(options, true).catch(() => loadDecoder({ ...options, threads: false }))
+      : instantiate(options, false);
+    decoderPromises.set(key, loaded.catch((err) => {
+      decoderPromises.delete(key);
+      throw err;
+    }));
+  }
+  return decoderPromises.get(key);
+}
+
+async function instantiate({ wasmUrl } = {}, threaded) {
+  const path = threaded ? 'mt/msq_wasm_mt' : 'msq_wasm';
+  const glueUrl = new URL(`./dist/${path}.${threaded ? 'mjs' : 'js'}`, import.meta.url);
+  const binaryUrl = wasmUrl
+    ? new URL(threaded ? `${path}.wasm` : wasmUrl, new URL(wasmUrl, import.meta.url))
+    : new URL(`./dist/${path}.wasm`, import.meta.url);
   let wasmBinary;
   if (isNode) {
     const fs = await import('node:fs/promises');
@@ -56,9 +76,45 @@ async function instantiate({ wasmUrl } = {}) {
     }
     wasmBinary = await response.arrayBuffer();
   }
-  const { default: createMsqWasm } = await import(glueUrl.href);
-  // The binary is handed over, so the glue never fetches or reads files.
-  return createMsqWasm({ wasmBinary, print: console.log, printErr: console.warn });
+  // In Node the threaded glue (emscripten 3.1.6) expects CommonJS's require
+  // and __dirname while it starts: given for that time only, then taken back.
+  const shims = [];
+  if (isNode && threaded) {
+    const { createRequire } = await import('node:module');
+    const { fileURLToPath } = await import('node:url');
+    const { dirname } = await import('node:path');
+    for (const [key, value] of [['require', createRequire(glueUrl)], ['__dirname', dirname(fileURLToPath(glueUrl))]]) {
+      if (!(key in globalThis)) {
+        globalThis[key] = value;
+        shims.push(key);
+      }
+    }
+  }
+  let m;
+  try {
+    const { default: createMsqWasm } = await import(glueUrl.href);
+    // The binary is handed over, so the glue never fetches or reads files
+    // (the threaded variant's pool workers get the compiled module from it).
+    m = await createMsqWasm({ wasmBinary, print: console.log, printErr: console.warn });
+  } finally {
+    for (const key of shims) delete globalThis[key];
+  }
+  // Node: the pool's workers do not keep the process alive.
+  if (isNode && threaded) for (const w of m.PThread?.unusedWorkers ?? []) w.unref?.();
+  // Its pool, started with it: the decoder's threads, the calling one included.
+  m.threads = threaded ? Math.max(1, m.PThread?.unusedWorkers?.length ?? 1) : 1;
+  return m;
+}
+
+// Views of the WASM heap. The threaded variant's memory can grow on a pool
+// thread, which leaves the module's own views on this thread short: views are
+// taken afresh from the memory when it has grown.
+function heap(m, Type) {
+  const buffer = m.wasmMemory ? m.wasmMemory.buffer : m.HEAPU8.buffer;
+  if (Type === Uint8Array && m.HEAPU8.buffer === buffer) return m.HEAPU8;
+  if (Type === Uint32Array && m.HEAPU32.buffer === buffer) return m.HEAPU32;
+  if (Type === Float32Array && m.HEAPF32.buffer === buffer) return m.HEAPF32;
+  return new Type(buffer);
 }
 
 function cString(m, text) {
@@ -80,15 +136,16 @@ const MSQ_PROFILE_PAPER = 1;
 // (scripts/build_wasm.sh) and this build has no C++ exceptions, so an
 // allocation that fails cannot become an error message: the limits keep
 // what a hostile header can ask for well inside it (the native defaults
-// allow a 4 GB GOF). One thread: the WASM build has none.
+// allow a 4 GB GOF).
 const MAX_VERTICES = 2 ** 24;
 const MAX_GOF_BYTES = 2 ** 30;
 
 export class MsqFile {
   // Opens a .msq held in an ArrayBuffer or a typed array (copied into the
   // WASM heap). Throws MsqError with the decoder's message for a damaged file.
-  static async open(bytes, { name = 'input.msq' } = {}) {
-    const m = await loadDecoder();
+  // options.threads: false for the one-thread decoder (loadDecoder()).
+  static async open(bytes, { name = 'input.msq', threads } = {}) {
+    const m = await loadDecoder({ threads });
     return new MsqFile(m, bytes, name);
   }
 
@@ -97,6 +154,7 @@ export class MsqFile {
     if (view.byteLength >= 2 ** 32) throw new MsqError(`${name}: files of 4 GiB or more are not supported in the browser`);
     this.m = m;
     this.name = name;
+    this.threads = m.threads;  // the decoder's threads (1: the one-thread variant)
     this.byteLength = view.byteLength;
     // The file's bytes (read by the decoder until close) and a scratch area
     // for the structs and out-parameters of the C API.
@@ -106,11 +164,11 @@ export class MsqFile {
       this.#free();
       throw new MsqError(`${name}: out of memory (${view.byteLength} bytes)`);
     }
-    m.HEAPU8.set(view, this.bytes);
+    heap(m, Uint8Array).set(view, this.bytes);
     const options = this.scratch;
     m._msq_decode_options_init(options);
-    const u32 = m.HEAPU32;
-    u32[options >>> 2] = 1;  // threads
+    const u32 = heap(m, Uint32Array);
+    u32[options >>> 2] = m.threads;  // the pool's: no thread beyond it can start
     u32[(options + 4) >>> 2] = MAX_VERTICES;
     u32[(options + 16) >>> 2] = MAX_GOF_BYTES;  // max_gof_bytes, a uint64_t: low word
     u32[(options + 20) >>> 2] = 0;
@@ -123,10 +181,10 @@ export class MsqFile {
       this.#free();
       throw new MsqError(message);
     }
-    this.handle = m.HEAPU32[this.#out(0) >>> 2];
+    this.handle = heap(m, Uint32Array)[this.#out(0) >>> 2];
     const header = this.scratch + OPTIONS_BYTES;
     m._msq_decoder_header(this.handle, header);
-    const h = new DataView(m.HEAPU8.buffer, header, HEADER_BYTES);
+    const h = new DataView(heap(m, Uint8Array).buffer, header, HEADER_BYTES);
     const word = (offset) => h.getUint32(offset, true);
     const frames = word(4);
     const vertices = word(8);
@@ -172,10 +230,11 @@ export class MsqFile {
   faces() {
     this.#check();
     if (this.m._msq_decoder_faces(this.handle, this.#out(0), this.#out(1)) !== 0) throw new MsqError(this.#error());
-    const ptr = this.m.HEAPU32[this.#out(0) >>> 2];
-    const n = 3 * this.m.HEAPU32[this.#out(1) >>> 2];
+    const u32 = heap(this.m, Uint32Array);
+    const ptr = u32[this.#out(0) >>> 2];
+    const n = 3 * u32[this.#out(1) >>> 2];
     if (n === 0 || ptr === 0) return new Uint32Array(0);
-    return this.m.HEAPU32.slice(ptr >>> 2, (ptr >>> 2) + n);
+    return u32.slice(ptr >>> 2, (ptr >>> 2) + n);
   }
 
   // The frames GOF g covers: [first, first + frames).
@@ -204,12 +263,12 @@ export class MsqFile {
     if (this.m._msq_decoder_decode_gof(this.handle, g, this.#out(0), this.#out(1), this.#out(2)) !== 0) {
       throw new MsqError(this.#error());
     }
-    const u32 = this.m.HEAPU32;
+    const u32 = heap(this.m, Uint32Array);
     const ptr = u32[this.#out(0) >>> 2];
     const first = u32[this.#out(1) >>> 2];
     const frames = u32[this.#out(2) >>> 2];
     const n = frames * 3 * this.header.vertices;
-    const decoded = this.m.HEAPF32.subarray(ptr >>> 2, (ptr >>> 2) + n);
+    const decoded = heap(this.m, Float32Array).subarray(ptr >>> 2, (ptr >>> 2) + n);
     let positions;
     if (into instanceof Float32Array && into.length >= n) {
       positions = into.subarray(0, n);

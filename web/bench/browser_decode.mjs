@@ -12,8 +12,9 @@ import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
-const [file, runsArg] = process.argv.slice(2);
+const [file, runsArg, variant] = process.argv.slice(2);
 const runs = Number(runsArg ?? 5);
+const oneThread = variant === 'one';
 const bin = process.env.MESHSEQ_BINARY ?? path.join(here, '../../build/tools/meshseq');
 const server = spawn(bin, ['view', '-i', file], { stdio: ['ignore', 'pipe', 'inherit'] });
 const line = await new Promise((resolve) => readline.createInterface({ input: server.stdout }).once('line', resolve));
@@ -28,18 +29,18 @@ try {
   const page = await context.newPage();
   await page.goto(new URL('style.css', url).href);  // same origin, no viewer running
   const msqUrl = new URL(new URL(url).searchParams.get('msq'), url).href;
-  const result = await page.evaluate(async ({ msqUrl, runs }) => {
+  const result = await page.evaluate(async ({ msqUrl, runs, oneThread }) => {
     const { MsqFile } = await import('/msq.js');
     const bytes = await (await fetch(msqUrl)).arrayBuffer();
     let into = null;  // reused, as node_decode.mjs does
     const once = async () => {
       const start = performance.now();
-      const f = await MsqFile.open(bytes);
+      const f = await MsqFile.open(bytes, { threads: oneThread ? false : undefined });
       for (let g = 0; g < f.header.gofCount; ++g) {
         const { positions } = f.decodeGof(g, { into });
         if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
       }
-      const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices };
+      const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices, threads: f.threads };
       f.close();
       return r;
     };
@@ -50,9 +51,9 @@ try {
       if (!best || r.seconds < best.seconds) best = r;
     }
     return { ...best, engine: navigator.userAgent.match(/Chrome\/[\d.]+/)?.[0] ?? 'chromium' };
-  }, { msqUrl, runs });
+  }, { msqUrl, runs, oneThread });
   console.log(JSON.stringify({
-    engine: result.engine, file, runs, seconds: result.seconds, frames_per_second: result.frames / result.seconds,
+    engine: result.engine, file, runs, threads: result.threads, seconds: result.seconds, frames_per_second: result.frames / result.seconds,
     mvertices_per_second: (result.frames * result.vertices) / result.seconds / 1e6,
   }));
 } finally {

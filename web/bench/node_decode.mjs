@@ -1,13 +1,16 @@
-// WASM decode throughput in Node: node node_decode.mjs FILE.msq [RUNS]
-// Opens the file and decodes every GOF, RUNS times (default 5); prints the
+// WASM decode throughput in Node: node node_decode.mjs FILE.msq [RUNS] [one]
+// Opens the file and decodes every GOF, RUNS times (default 5), with the
+// threaded decoder (msq.js's default in Node) or, with `one`, the one-thread
+// one; prints the
 // fastest run as JSON (seconds, frames/s, M vertices/s). A first untimed run
 // warms up the JIT and the WASM tier-up, as a player that decodes a long file
 // would be after its first GOFs.
 import fs from 'node:fs';
 import { MsqFile } from '../msq.js';
 
-const [file, runsArg] = process.argv.slice(2);
+const [file, runsArg, variant] = process.argv.slice(2);
 const runs = Number(runsArg ?? 5);
+const threads = variant === 'one' ? false : undefined;
 const b = fs.readFileSync(file);
 const bytes = b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength);
 
@@ -18,7 +21,7 @@ let into = null;
 
 async function once() {
   const start = performance.now();
-  const f = await MsqFile.open(bytes);
+  const f = await MsqFile.open(bytes, { threads });
   for (let g = 0; g < f.header.gofCount; ++g) {
     const { positions } = f.decodeGof(g, { into });
     if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
@@ -26,7 +29,7 @@ async function once() {
   const seconds = (performance.now() - start) / 1000;
   const { frames, vertices } = f.header;
   f.close();
-  return { seconds, frames, vertices };
+  return { seconds, frames, vertices, threads: f.threads };
 }
 
 await once();
@@ -36,6 +39,6 @@ for (let i = 0; i < runs; ++i) {
   if (!best || r.seconds < best.seconds) best = r;
 }
 console.log(JSON.stringify({
-  engine: `node ${process.version}`, file, runs, seconds: best.seconds,
+  engine: `node ${process.version}`, file, runs, threads: best.threads, seconds: best.seconds,
   frames_per_second: best.frames / best.seconds, mvertices_per_second: (best.frames * best.vertices) / best.seconds / 1e6,
 }));

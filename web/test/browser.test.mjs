@@ -146,6 +146,38 @@ test('meshseq view: plays, shows the KG error of meshseq eval, heat map side by 
   await page.close();
 });
 
+test('meshseq view\'s pages are cross-origin isolated: msq.js decodes there on threads, bit for bit as on one', { timeout: 120000 }, async () => {
+  const { page, problems } = await newPage();
+  await page.goto(url);
+  await waitReady(page);
+  const r = await page.evaluate(async () => {
+    const { MsqFile } = await import('/msq.js');
+    const msq = new URL(new URLSearchParams(location.search).get('msq'), location.href).href;
+    const bytes = await (await fetch(msq)).arrayBuffer();
+    const threaded = await MsqFile.open(bytes, { name: 'threads.msq' });
+    const single = await MsqFile.open(bytes, { name: 'one.msq', threads: false });
+    let floats = 0, differ = 0;
+    for (let g = 0; g < threaded.header.gofCount; ++g) {
+      const a = new Uint32Array(threaded.decodeGof(g).positions.buffer);
+      const b = new Uint32Array(single.decodeGof(g).positions.buffer);
+      floats += a.length;
+      if (a.length !== b.length) differ += Math.abs(a.length - b.length);
+      for (let i = 0; i < Math.min(a.length, b.length); ++i) differ += a[i] !== b[i];
+    }
+    const out = { isolated: crossOriginIsolated, threads: threaded.threads, one: single.threads, floats, differ };
+    threaded.close();
+    single.close();
+    return out;
+  });
+  assert.equal(r.isolated, true, 'meshseq view sends Cross-Origin-Opener-Policy and Cross-Origin-Embedder-Policy');
+  assert.ok(r.threads >= 2, `the threaded decoder (${r.threads} threads)`);
+  assert.equal(r.one, 1);
+  assert.ok(r.floats > 0);
+  assert.equal(r.differ, 0, `${r.differ} of ${r.floats} floats differ between the threaded and the one-thread decoder`);
+  assert.deepEqual(problems, []);
+  await page.close();
+});
+
 test('file pickers: the sample with its .glb original; a damaged file gives an error', { timeout: 120000 }, async () => {
   const { page, problems } = await newPage();
   await page.goto(new URL('index.html', url).href);

@@ -268,7 +268,8 @@ test('the package as npm packs it plays a .msq with its own decoder (no setDecod
   assert.equal(manifest.private, false);
   assert.ok(manifest.peerDependencies.three);
   for (const f of ['MSQLoader.js', 'MSQPlayer.js', 'MSQWorker.js', 'README.md', 'decoder/msq.js', 'decoder/dist/msq_wasm.js',
-    'decoder/dist/msq_wasm.wasm']) {
+    'decoder/dist/msq_wasm.wasm', 'decoder/dist/mt/msq_wasm_mt.mjs', 'decoder/dist/mt/msq_wasm_mt.worker.js',
+    'decoder/dist/mt/msq_wasm_mt.wasm', 'decoder/dist/mt/package.json']) {
     assert.ok(fs.existsSync(path.join(unpacked, 'package', f)), `${f} in ${packed[0].filename}`);
   }
   // A page importing 'meshseq-three' from the unpacked package, as from node_modules.

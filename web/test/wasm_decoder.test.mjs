@@ -55,12 +55,17 @@ function need(t, file, why) {
   return true;
 }
 
+// Both variants of the decoder (scripts/build_wasm.sh): Node takes the
+// threaded one by default, { threads: false } the one-thread one.
+for (const [variant, threads] of [['threads', undefined], ['one thread', false]]) {
 for (const name of ['sample', 'chicken', 'sample-paper', 'chicken-paper']) {
   const why = name.startsWith('chicken') ? `needs ${dataDir}/chicken` : 'run web/test/prepare.sh';
-  test(`${name}: WASM positions equal the native decoder's bit for bit`, async (t) => {
+  test(`${name} (${variant}): WASM positions equal the native decoder's bit for bit`, async (t) => {
     if (!need(t, `${name}.msq`, why)) return;
-    const file = await MsqFile.open(arrayBuffer(path.join(dir, `${name}.msq`)), { name: `${name}.msq` });
+    const file = await MsqFile.open(arrayBuffer(path.join(dir, `${name}.msq`)), { name: `${name}.msq`, threads });
     try {
+      if (threads === false) assert.equal(file.threads, 1);
+      else assert.ok(file.threads >= 2, `the threaded decoder (${file.threads} threads)`);
       const native = readPc2(arrayBuffer(path.join(dir, `${name}.native.pc2`)));
       assert.equal(file.header.frames, native.frames);
       assert.equal(file.header.vertices, native.vertices);
@@ -69,6 +74,7 @@ for (const name of ['sample', 'chicken', 'sample-paper', 'chicken-paper']) {
       file.close();
     }
   });
+}
 }
 
 test('sample: header and faces match meshseq info', async (t) => {

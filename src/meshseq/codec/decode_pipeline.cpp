@@ -89,7 +89,7 @@ struct DecodePipeline::Pending {
 
 std::unique_ptr<DecodePipeline> DecodePipeline::create([[maybe_unused]] const CodedFile& file,
                                                        [[maybe_unused]] unsigned threads) {
-#if !defined(__EMSCRIPTEN__)
+#if MESHSEQ_HAS_THREADS
   const uint64_t gof_bytes = (uint64_t{file.header.gof_size} + 1) * file.stride() * sizeof(int32_t);
   const unsigned workers = threads ? threads : std::thread::hardware_concurrency();
   if (workers > 1 && file.header.gof_count() > 1 && gof_bytes <= kPipelineGofBytes) {

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#if !defined(__EMSCRIPTEN__)
+#if MESHSEQ_HAS_THREADS
 #include <thread>
 #endif
 
@@ -56,7 +56,7 @@ struct WindowDecoder::Block {
 WindowDecoder::WindowDecoder(const CodedFile& file, [[maybe_unused]] unsigned threads) : file_(file) {
   const size_t stride = std::max<size_t>(1, file.stride());
   block_frames_ = static_cast<uint32_t>(std::clamp<size_t>(kBlockFloats / stride, 1, file.header.gof_size));
-#if !defined(__EMSCRIPTEN__)
+#if MESHSEQ_HAS_THREADS
   const unsigned cores = threads ? threads : std::thread::hardware_concurrency();
   if (cores > 1) pool_ = WorkerPool::create(cores - 1);
 #endif

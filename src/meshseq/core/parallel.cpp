@@ -5,8 +5,11 @@
 #include <exception>
 #include <numeric>
 
-#if !defined(__EMSCRIPTEN__)
+#if MESHSEQ_HAS_THREADS
 #include <thread>
+#endif
+#if defined(__EMSCRIPTEN_PTHREADS__)
+#include <pthread.h>
 #endif
 
 namespace meshseq {
@@ -59,19 +62,52 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
   return ok;
 }
 
-#if !defined(__EMSCRIPTEN__)
+#if MESHSEQ_HAS_THREADS
+#if defined(__EMSCRIPTEN_PTHREADS__)
+// Emscripten: std::thread would abort where the workers run out (no C++
+// exceptions in the WASM build); pthread_create says EAGAIN instead.
+struct WorkerPool::Threads {
+  std::vector<pthread_t> list;
+  bool start(WorkerPool* pool) {
+    pthread_t id;
+    if (pthread_create(&id, nullptr, &WorkerPool::thread_main, pool) != 0) return false;
+    list.push_back(id);
+    return true;
+  }
+  void join() {
+    for (pthread_t id : list) pthread_join(id, nullptr);
+  }
+};
+
+void* WorkerPool::thread_main(void* pool) {
+  static_cast<WorkerPool*>(pool)->work();
+  return nullptr;
+}
+#else
 struct WorkerPool::Threads {
   std::vector<std::thread> list;
+  bool start(WorkerPool* pool) {
+    try {
+      list.emplace_back([pool] { pool->work(); });
+      return true;
+    } catch (...) {
+      return false;  // no thread to be had
+    }
+  }
+  void join() {
+    for (auto& t : list) t.join();
+  }
 };
+
+void* WorkerPool::thread_main(void*) { return nullptr; }
+#endif
 
 std::unique_ptr<WorkerPool> WorkerPool::create(size_t threads) {
   if (threads == 0) return nullptr;
   std::unique_ptr<WorkerPool> pool(new WorkerPool());
   pool->threads_ = std::make_unique<Threads>();
-  try {
-    for (size_t t = 0; t < threads; ++t) pool->threads_->list.emplace_back([p = pool.get()] { p->work(); });
-  } catch (...) {
-    // No thread to be had: what started is used, or none.
+  // What started is used, or none.
+  for (size_t t = 0; t < threads && pool->threads_->start(pool.get()); ++t) {
   }
   pool->thread_count_ = pool->threads_->list.size();
   if (pool->thread_count_ == 0) return nullptr;
@@ -85,7 +121,7 @@ WorkerPool::~WorkerPool() {
     jobs_.clear();
   }
   wake_.notify_all();
-  for (auto& t : threads_->list) t.join();
+  threads_->join();
 }
 
 void WorkerPool::enqueue(std::function<void()> job, bool first) {
@@ -115,6 +151,7 @@ void WorkerPool::work() {
 }
 #else
 struct WorkerPool::Threads {};
+void* WorkerPool::thread_main(void*) { return nullptr; }
 std::unique_ptr<WorkerPool> WorkerPool::create(size_t) { return nullptr; }
 WorkerPool::~WorkerPool() = default;
 void WorkerPool::enqueue(std::function<void()> job, bool) { job(); }

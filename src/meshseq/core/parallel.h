@@ -14,6 +14,18 @@
 #include <span>
 #include <vector>
 
+// Whether this build has threads: every native build, and a WASM build
+// compiled with -pthread (scripts/build_wasm.sh's threaded variant). There
+// threads come from the pool of workers the module starts with and must be
+// started from the module's main thread: only WorkerPool::create() starts
+// any (run_all() runs its tasks in turn), and a pool exhausted gives fewer
+// threads, not an error.
+#if !defined(__EMSCRIPTEN__) || defined(__EMSCRIPTEN_PTHREADS__)
+#define MESHSEQ_HAS_THREADS 1
+#else
+#define MESHSEQ_HAS_THREADS 0
+#endif
+
 namespace meshseq {
 
 // Runs every task and returns whether all returned true. Tasks must not
@@ -28,7 +40,8 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
 // Long-lived worker threads that run submitted jobs in submission order (the
 // decoder's pipeline across GOFs). Jobs must not throw. The destructor drops
 // the jobs not started and waits for the running ones. Without threads (the
-// WASM build, or none to be had) create() returns null: run the work inline.
+// one-thread WASM build, or none to be had) create() returns null: run the
+// work inline.
 class WorkerPool {
  public:
   static std::unique_ptr<WorkerPool> create(size_t threads);
@@ -46,6 +59,7 @@ class WorkerPool {
   // At the back of the queue, or with `first` at its front.
   void enqueue(std::function<void()> job, bool first);
   void work();
+  static void* thread_main(void* pool);  // the threaded WASM build's pthread entry
 
   std::mutex mutex_;
   std::condition_variable wake_;
