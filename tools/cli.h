@@ -25,6 +25,15 @@ using Action = std::function<int()>;
 int report(const Status& status);
 int usage_error(const std::string& message);
 
+// For the encoder's process: memory freed stays with the allocator for the
+// next allocation of its size instead of going back to the system (glibc:
+// fixed mmap and trim thresholds). The encoder's dense products allocate and
+// free packing buffers of a few hundred KB many times per window, on threads
+// started per product; given back each time, each one's pages were faulted in
+// again. Costs peak memory (docs/DECISIONS.md "Page faults of the encoder's
+// products"). Elsewhere a no-op.
+void keep_freed_memory();
+
 void add_convert(CLI::App& app, Action& action);
 void add_info(CLI::App& app, Action& action);
 void add_eval(CLI::App& app, Action& action);

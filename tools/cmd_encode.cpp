@@ -26,6 +26,7 @@ struct EncodeArgs {
 };
 
 int run_encode(const EncodeArgs& a) {
+  keep_freed_memory();
   const StatusOr<io::Format> format = io::format_from_path(a.output);
   if (format.ok() && (*format == io::Format::kGlb || *format == io::Format::kGltf)) {
     return run_encode_gltf({a.input, a.mesh, a.output, a.report_path, a.options.target_bpvf, a.options.target_kg,
