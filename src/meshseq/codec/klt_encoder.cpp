@@ -9,11 +9,25 @@
 #include <limits>
 #include <numeric>
 
+#include "meshseq/codec/klt_products.h"
 #include "meshseq/codec/quantization.h"
 #include "meshseq/codec/spatial_quantizer.h"
 #include "meshseq/core/parallel.h"
 
 namespace meshseq::codec {
+
+bool klt_products_avx2() {
+#if MESHSEQ_KLT_AVX2 && !defined(MESHSEQ_NO_CLONES)
+  static const bool supported = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }();
+  return supported;
+#else
+  return false;
+#endif
+}
+
 namespace {
 
 using Eigen::Index;
@@ -403,7 +417,11 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   const Index rows = ym.rows();
   // Y Y^T as the sum of its two halves' (the vertices split in two).
   std::array<MatrixXd, 2> halves = {MatrixXd::Zero(rows, rows), MatrixXd::Zero(rows, rows)};
+  const bool avx2 = klt_products_avx2();
   in_two_halves(ym.cols(), threads, [&](int half, Index first, Index count) {
+#if MESHSEQ_KLT_AVX2
+    if (avx2) return rank_update_lower_avx2(ym.data() + first * rows, rows, count, halves[half].data());
+#endif
     halves[half].selfadjointView<Eigen::Lower>().rankUpdate(ym.middleCols(first, count));
   });
   MatrixXd cov = std::move(halves[0]);
@@ -474,7 +492,14 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     // the candidates' least-squares coefficients, which choose_components()
     // turns into their dequantized values.
     Eigen::Map<MatrixXd> bty_map(scratch.products.data(), candidates, vertices);
+    const bool avx2 = klt_products_avx2();
     in_two_halves(ym.cols(), threads, [&](int, Index first, Index count) {
+#if MESHSEQ_KLT_AVX2
+      if (avx2) {
+        return transposed_product_avx2(qb.b.data(), qb.b.rows(), candidates, ym.data() + first * ym.rows(), count,
+                                       bty_map.data() + first * candidates, candidates);
+      }
+#endif
       bty_map.middleCols(first, count).noalias() = qb.b.transpose() * ym.middleCols(first, count);
     });
     const MatrixXd btb = qb.b.transpose() * qb.b;
