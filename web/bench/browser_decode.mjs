@@ -1,8 +1,9 @@
-// WASM decode throughput in headless Chromium: node browser_decode.mjs FILE.msq [RUNS]
+// WASM decode throughput in headless Chromium: node browser_decode.mjs FILE.msq [RUNS] [one]
 // Serves FILE with `meshseq view` ($MESHSEQ_BINARY, default build/tools/meshseq),
-// loads msq.js in a blank page of the viewer's origin and decodes the file
-// RUNS times (default 5) in a worker-free loop on the page's thread (the same
-// WASM code the viewer's worker runs); prints the fastest run as JSON.
+// loads msq.js in a dedicated worker of a blank page of the viewer's origin
+// (cross-origin isolated, as the viewer's workers are) and decodes the file
+// RUNS times (default 5); with `one` the one-thread decoder. Prints the
+// fastest run as JSON.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -29,31 +30,49 @@ try {
   const page = await context.newPage();
   await page.goto(new URL('style.css', url).href);  // same origin, no viewer running
   const msqUrl = new URL(new URL(url).searchParams.get('msq'), url).href;
+  // The loop runs in a dedicated worker, where the player's decoding runs
+  // (three/MSQWorker.js): there the decoder's threads wait by Atomics.wait. On
+  // the page's own thread, where waiting is not allowed, emscripten spins
+  // instead, and the spinning thread competes with the workers for the cores.
   const result = await page.evaluate(async ({ msqUrl, runs, oneThread }) => {
-    const { MsqFile } = await import('/msq.js');
-    const bytes = await (await fetch(msqUrl)).arrayBuffer();
-    let into = null;  // reused, as node_decode.mjs does
-    const once = async () => {
-      const start = performance.now();
-      const f = await MsqFile.open(bytes, { threads: oneThread ? false : undefined });
-      for (let g = 0; g < f.header.gofCount; ++g) {
-        const { positions } = f.decodeGof(g, { into });
-        if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
+    const loop = async ({ origin, msqUrl, runs, oneThread }) => {
+      const { MsqFile } = await import(new URL('/msq.js', origin).href);
+      const bytes = await (await fetch(msqUrl)).arrayBuffer();
+      let into = null;  // reused, as node_decode.mjs does
+      const once = async () => {
+        const start = performance.now();
+        const f = await MsqFile.open(bytes, { threads: oneThread ? false : undefined });
+        for (let g = 0; g < f.header.gofCount; ++g) {
+          const { positions } = f.decodeGof(g, { into });
+          if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
+        }
+        const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices, threads: f.threads };
+        f.close();
+        return r;
+      };
+      await once();
+      let best = null;
+      for (let i = 0; i < runs; ++i) {
+        const r = await once();
+        if (!best || r.seconds < best.seconds) best = r;
       }
-      const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices, threads: f.threads };
-      f.close();
-      return r;
+      return { ...best, isolated: crossOriginIsolated };
     };
-    await once();
-    let best = null;
-    for (let i = 0; i < runs; ++i) {
-      const r = await once();
-      if (!best || r.seconds < best.seconds) best = r;
-    }
-    return { ...best, engine: navigator.userAgent.match(/Chrome\/[\d.]+/)?.[0] ?? 'chromium' };
+    const source = `const loop = ${loop.toString()};\n` +
+      'self.onmessage = async ({ data }) => { try { self.postMessage(await loop(data)); } ' +
+      'catch (e) { self.postMessage({ error: String(e?.stack ?? e) }); } };';
+    const worker = new Worker(URL.createObjectURL(new Blob([source], { type: 'text/javascript' })), { type: 'module' });
+    const r = await new Promise((resolve) => {
+      worker.onmessage = ({ data }) => resolve(data);
+      worker.onerror = (e) => resolve({ error: e.message });
+      worker.postMessage({ origin: location.origin, msqUrl, runs, oneThread });
+    });
+    worker.terminate();
+    if (r.error) throw new Error(r.error);
+    return { ...r, engine: navigator.userAgent.match(/Chrome\/[\d.]+/)?.[0] ?? 'chromium' };
   }, { msqUrl, runs, oneThread });
   console.log(JSON.stringify({
-    engine: result.engine, file, runs, threads: result.threads, seconds: result.seconds, frames_per_second: result.frames / result.seconds,
+    engine: result.engine, file, runs, threads: result.threads, isolated: result.isolated, seconds: result.seconds, frames_per_second: result.frames / result.seconds,
     mvertices_per_second: (result.frames * result.vertices) / result.seconds / 1e6,
   }));
 } finally {
