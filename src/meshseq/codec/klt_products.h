@@ -20,7 +20,7 @@ void rank_update_lower_avx2(const double* y, ptrdiff_t rows, ptrdiff_t cols, dou
 
 // out (k x cols, column-major, leading dimension ld_out) = B^T Y, B rows x k
 // and Y rows x cols column-major. AVX2 + FMA copy of Eigen's product.
-void transposed_product_avx2(const double* b, ptrdiff_t rows, ptrdiff_t k, const double* y, ptrdiff_t cols,
-                             double* out, ptrdiff_t ld_out);
+void transposed_product_avx2(const double* b, ptrdiff_t rows, ptrdiff_t k, const double* y, ptrdiff_t cols, double* out,
+                             ptrdiff_t ld_out);
 
 }  // namespace meshseq::codec

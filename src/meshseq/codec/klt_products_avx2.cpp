@@ -3,9 +3,9 @@
 // CMakeLists.txt). Eigen's templates instantiated here are in a namespace of
 // their own, so the linker cannot merge them with the baseline copies the
 // rest of the library instantiates (the same names otherwise: one of the two
-// would serve both). Nothing but Eigen and these functions is defined here;
-// klt_products_test checks, on the object file, that no other inline or
-// template function is (tests/avx2_object_symbols.sh).
+// would serve both). Nothing but Eigen and these functions is defined here:
+// the test klt_avx2_object_symbols (check_avx2_symbols.sh) reads the object
+// file's symbols and fails on any other global or weak one.
 #define Eigen meshseq_eigen_avx2
 #include <Eigen/Core>
 #undef Eigen
@@ -21,12 +21,13 @@ void rank_update_lower_avx2(const double* y, ptrdiff_t rows, ptrdiff_t cols, dou
   o.selfadjointView<meshseq_eigen_avx2::Lower>().rankUpdate(ym);
 }
 
-void transposed_product_avx2(const double* b, ptrdiff_t rows, ptrdiff_t k, const double* y, ptrdiff_t cols,
-                             double* out, ptrdiff_t ld_out) {
+void transposed_product_avx2(const double* b, ptrdiff_t rows, ptrdiff_t k, const double* y, ptrdiff_t cols, double* out,
+                             ptrdiff_t ld_out) {
   using M = meshseq_eigen_avx2::Matrix<double, meshseq_eigen_avx2::Dynamic, meshseq_eigen_avx2::Dynamic>;
   meshseq_eigen_avx2::Map<const M> bm(b, rows, k);
   meshseq_eigen_avx2::Map<const M> ym(y, rows, cols);
-  meshseq_eigen_avx2::Map<M, 0, meshseq_eigen_avx2::OuterStride<>> o(out, k, cols, meshseq_eigen_avx2::OuterStride<>(ld_out));
+  meshseq_eigen_avx2::Map<M, 0, meshseq_eigen_avx2::OuterStride<>> o(out, k, cols,
+                                                                     meshseq_eigen_avx2::OuterStride<>(ld_out));
   o.noalias() = bm.transpose() * ym;
 }
 
