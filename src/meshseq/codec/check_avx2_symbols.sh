@@ -10,9 +10,10 @@
 set -euo pipefail
 obj=$1
 [ -f "$obj" ] || { echo "check_avx2_symbols: $obj not found" >&2; exit 1; }
-# Defined symbols with external or weak linkage (upper-case types, u, V, W).
+# Defined symbols with external or weak linkage (upper-case types, u, V, W);
+# type information is data, the same in every file that defines it.
 bad=$(nm -C --defined-only "$obj" | awk '$2 ~ /^[A-Zuvw]$/ { $1 = ""; print }' |
-  grep -v -E 'meshseq_eigen_avx2::|^ [A-Z] meshseq::codec::(rank_update_lower_avx2|transposed_product_avx2)\(|^ V DW\.ref\.__gxx_personality_v0$' || true)
+  grep -v -E 'meshseq_eigen_avx2::|^ [A-Z] meshseq::codec::(rank_update_lower_avx2|transposed_product_avx2)\(|^ V DW\.ref\.__gxx_personality_v0$|^ V typeinfo (name )?for ' || true)
 count=$(nm -C --defined-only "$obj" | grep -c 'meshseq_eigen_avx2::' || true)
 if [ -n "$bad" ]; then
   echo "check_avx2_symbols: $obj defines symbols the baseline build may define too:" >&2
