@@ -417,7 +417,7 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   const Index rows = ym.rows();
   // Y Y^T as the sum of its two halves' (the vertices split in two).
   std::array<MatrixXd, 2> halves = {MatrixXd::Zero(rows, rows), MatrixXd::Zero(rows, rows)};
-  const bool avx2 = klt_products_avx2();
+  [[maybe_unused]] const bool avx2 = klt_products_avx2();
   in_two_halves(ym.cols(), threads, [&](int half, Index first, Index count) {
 #if MESHSEQ_KLT_AVX2
     if (avx2) return rank_update_lower_avx2(ym.data() + first * rows, rows, count, halves[half].data());
@@ -492,7 +492,7 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     // the candidates' least-squares coefficients, which choose_components()
     // turns into their dequantized values.
     Eigen::Map<MatrixXd> bty_map(scratch.products.data(), candidates, vertices);
-    const bool avx2 = klt_products_avx2();
+    [[maybe_unused]] const bool avx2 = klt_products_avx2();
     in_two_halves(ym.cols(), threads, [&](int, Index first, Index count) {
 #if MESHSEQ_KLT_AVX2
       if (avx2) {

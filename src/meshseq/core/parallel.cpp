@@ -69,8 +69,12 @@ bool run_all(std::vector<std::function<bool()>>& tasks, std::span<const double> 
 struct WorkerPool::Threads {
   std::vector<pthread_t> list;
   bool start(WorkerPool* pool) {
+    auto entry = [](void* p) -> void* {
+      static_cast<WorkerPool*>(p)->work();
+      return nullptr;
+    };
     pthread_t id;
-    if (pthread_create(&id, nullptr, &WorkerPool::thread_main, pool) != 0) return false;
+    if (pthread_create(&id, nullptr, entry, pool) != 0) return false;
     list.push_back(id);
     return true;
   }
@@ -78,11 +82,6 @@ struct WorkerPool::Threads {
     for (pthread_t id : list) pthread_join(id, nullptr);
   }
 };
-
-void* WorkerPool::thread_main(void* pool) {
-  static_cast<WorkerPool*>(pool)->work();
-  return nullptr;
-}
 #else
 struct WorkerPool::Threads {
   std::vector<std::thread> list;
@@ -98,8 +97,6 @@ struct WorkerPool::Threads {
     for (auto& t : list) t.join();
   }
 };
-
-void* WorkerPool::thread_main(void*) { return nullptr; }
 #endif
 
 std::unique_ptr<WorkerPool> WorkerPool::create(size_t threads) {
@@ -151,7 +148,6 @@ void WorkerPool::work() {
 }
 #else
 struct WorkerPool::Threads {};
-void* WorkerPool::thread_main(void*) { return nullptr; }
 std::unique_ptr<WorkerPool> WorkerPool::create(size_t) { return nullptr; }
 WorkerPool::~WorkerPool() = default;
 void WorkerPool::enqueue(std::function<void()> job, bool) { job(); }

@@ -59,7 +59,6 @@ class WorkerPool {
   // At the back of the queue, or with `first` at its front.
   void enqueue(std::function<void()> job, bool first);
   void work();
-  static void* thread_main(void* pool);  // the threaded WASM build's pthread entry
 
   std::mutex mutex_;
   std::condition_variable wake_;
