@@ -2,9 +2,8 @@
 // Opens the file and decodes every GOF, RUNS times (default 5), with the
 // threaded decoder (msq.js's default in Node) or, with `one`, the one-thread
 // one; prints the fastest run as JSON (seconds, frames/s, M vertices/s). A
-// first untimed run
-// warms up the JIT and the WASM tier-up, as a player that decodes a long file
-// would be after its first GOFs.
+// first untimed run warms up the JIT and the WASM tier-up, as a player that
+// decodes a long file would be after its first GOFs.
 import fs from 'node:fs';
 import { MsqFile } from '../msq.js';
 
