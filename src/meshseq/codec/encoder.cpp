@@ -334,10 +334,11 @@ Status SequenceEncoder::code_windows() {
   const size_t chunk_frames = std::clamp<size_t>(kKltFrameBytes / (sizeof(float) * stride), 1, h_.gof_size);
   originals_chunk_.resize(chunk_frames * stride);
   recon_chunk_.resize(chunk_frames * stride);
-  // The vectors each window keeps: all of them with one window; with more,
-  // those of the candidates at the first trial's step (no coarser than it
-  // will be: the finest step the format holds is not known yet), a margin
-  // finer with a search.
+  // The vectors each window keeps: with one window none at first, but its
+  // reduction, from which the trials find those they need (the search may
+  // go anywhere); with more, those of the candidates at the first trial's
+  // step (no coarser than it will be: the finest step the format holds is
+  // not known yet), a margin finer with a search.
   const bool search = options_.target_bpvf || options_.target_kg;
   const float diagonal = std::max(h_.bbox_diagonal, 1e-30f);
   double keep_step = 0.0;
@@ -406,7 +407,7 @@ StatusOr<SequenceEncoder::WindowTrial> SequenceEncoder::code_all_windows(float s
     MESHSEQ_RETURN_IF_ERROR(read_window(w));
     const uint32_t n = h_.gof_frames(w);
     WindowAnalysis& analysis = analyses_[w];
-    if (candidate_count(analysis, step) > analysis.stored) {
+    if (!find_vectors(analysis, candidate_count(analysis, step))) {
       analysis = WindowAnalysis{};
       analysis = analyse_window(window_, step / kKltKeepFactor, options_.threads);
     }

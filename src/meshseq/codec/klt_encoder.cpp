@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numeric>
 
 #include "meshseq/codec/klt_products.h"
@@ -40,6 +41,8 @@ constexpr double kPrefilter = 0.2;
 // Windows keeping the vectors of at most 1 / kPartialFraction of their
 // components find only those (analyse_window()).
 constexpr Index kPartialFraction = 4;
+// The columns of find_vectors()' products.
+constexpr Index kReductionColumns = 32;
 // Bits a component costs besides its streams (its share of the side
 // information).
 constexpr double kComponentSideBits = 16.0;
@@ -125,60 +128,97 @@ class ShiftedTridiagonal {
 };
 
 // The eigenvectors of the symmetric tridiagonal T (d, e as above) for its
-// eigenvalues `lambda` (decreasing), by inverse iteration, as LAPACK's
-// dstein: three solves with T - lambda I from a fixed pseudo-random start,
-// each followed by Gram-Schmidt against the vectors already found in the
-// same cluster (eigenvalues less than 1e-3 ||T|| apart), so that a cluster
-// or a multiple eigenvalue gets an orthonormal set. Columns, in the order
-// of `lambda`. Deterministic.
-MatrixXd tridiagonal_eigenvectors(const VectorXd& d, const VectorXd& e, std::span<const double> lambda) {
-  const Index n = d.size();
-  double norm = 0.0;  // the largest absolute row sum of T
-  for (Index i = 0; i < n; ++i) {
-    norm = std::max(norm, std::abs(d[i]) + (i > 0 ? std::abs(e[i - 1]) : 0.0) + (i + 1 < n ? std::abs(e[i]) : 0.0));
-  }
-  const double tiny = std::max(norm, 1e-300) * std::numeric_limits<double>::epsilon();
-  MatrixXd z(n, static_cast<Index>(lambda.size()));
-  Index cluster = 0;  // the first vector of the current cluster
-  uint64_t seed = 0x9E3779B97F4A7C15ull;
-  auto next_random = [&seed] {  // in [-1, 1), the same sequence everywhere
-    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(seed >> 11) * 0x1p-52 - 1.0;
-  };
-  VectorXd x(n);
-  Index k = 0;
-  auto orthogonalize = [&] {  // against the cluster's vectors found so far
-    for (Index j = cluster; j < k; ++j) x -= z.col(j).dot(x) * z.col(j);
-  };
-  for (; k < z.cols(); ++k) {
-    const double sigma = lambda[static_cast<size_t>(k)];
-    if (k > 0 && lambda[static_cast<size_t>(k) - 1] - sigma > 1e-3 * norm) cluster = k;
-    const ShiftedTridiagonal t(d, e, sigma, tiny);
-    for (int attempt = 0;; ++attempt) {
-      for (Index i = 0; i < n; ++i) x[i] = next_random();
-      double length = 0.0;
-      for (int iteration = 0; iteration < 3; ++iteration) {
-        t.solve(x);
-        orthogonalize();
-        length = x.norm();
-        if (!(length > 0.0) || !std::isfinite(length)) break;
-        x /= length;
-      }
-      // A start in the span of the cluster's vectors leaves nothing: start
-      // again elsewhere (a unit vector at last, which cannot fail for all).
-      if (length > 0.0 && std::isfinite(length)) break;
-      if (attempt >= 3) {
-        x.setZero();
-        x[(k + attempt) % n] = 1.0;
-        orthogonalize();
-        if (x.norm() > 0.0) x /= x.norm();
-        break;
-      }
+// eigenvalues (decreasing), by inverse iteration, as LAPACK's dstein: three
+// solves with T - lambda I from a pseudo-random start, each followed by
+// Gram-Schmidt against the vectors already found in the same cluster
+// (eigenvalues less than 1e-3 ||T|| apart), so that a cluster or a multiple
+// eigenvalue gets an orthonormal set. Found in order, a few at a time
+// (extend()): vector k is the same whether it was found with the ones before
+// it in one call or in several. Deterministic.
+class InverseIteration {
+ public:
+  InverseIteration(VectorXd d, VectorXd e) : d_(std::move(d)), e_(std::move(e)) {
+    const Index n = d_.size();
+    for (Index i = 0; i < n; ++i) {
+      norm_ =
+          std::max(norm_, std::abs(d_[i]) + (i > 0 ? std::abs(e_[i - 1]) : 0.0) + (i + 1 < n ? std::abs(e_[i]) : 0.0));
     }
-    z.col(k) = x;
+    tiny_ = std::max(norm_, 1e-300) * std::numeric_limits<double>::epsilon();
+    z_.resize(n, 0);
   }
-  return z;
-}
+
+  Index found() const { return z_.cols(); }
+  // The vectors found, n x found(), in the order of the eigenvalues.
+  const MatrixXd& vectors() const { return z_; }
+
+  // Finds the vectors of lambda[found(), lambda.size()) (lambda: the
+  // eigenvalues so far, decreasing, the first found() as before; none when
+  // lambda holds no more).
+  void extend(std::span<const double> lambda) {
+    const Index n = d_.size();
+    Index k = z_.cols();
+    if (static_cast<Index>(lambda.size()) <= k) return;
+    z_.conservativeResize(n, static_cast<Index>(lambda.size()));
+    VectorXd x(n);
+    auto orthogonalize = [&] {  // against the cluster's vectors found so far
+      for (Index j = cluster_; j < k; ++j) x -= z_.col(j).dot(x) * z_.col(j);
+    };
+    for (; k < z_.cols(); ++k) {
+      const double sigma = lambda[static_cast<size_t>(k)];
+      if (k > 0 && lambda[static_cast<size_t>(k) - 1] - sigma > 1e-3 * norm_) cluster_ = k;
+      const ShiftedTridiagonal t(d_, e_, sigma, tiny_);
+      for (int attempt = 0;; ++attempt) {
+        for (Index i = 0; i < n; ++i) x[i] = next_random();
+        double length = 0.0;
+        for (int iteration = 0; iteration < 3; ++iteration) {
+          t.solve(x);
+          orthogonalize();
+          length = x.norm();
+          if (!(length > 0.0) || !std::isfinite(length)) break;
+          x /= length;
+        }
+        // A start in the span of the cluster's vectors leaves nothing: start
+        // again elsewhere (a unit vector at last, which cannot fail for all).
+        if (length > 0.0 && std::isfinite(length)) break;
+        if (attempt >= 3) {
+          x.setZero();
+          x[(k + attempt) % n] = 1.0;
+          orthogonalize();
+          if (x.norm() > 0.0) x /= x.norm();
+          break;
+        }
+      }
+      z_.col(k) = x;
+    }
+  }
+
+ private:
+  double next_random() {  // in [-1, 1), the same sequence everywhere
+    seed_ = seed_ * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(seed_ >> 11) * 0x1p-52 - 1.0;
+  }
+
+  VectorXd d_, e_;
+  double norm_ = 0.0;  // the largest absolute row sum of T
+  double tiny_ = 0.0;
+  MatrixXd z_;
+  Index cluster_ = 0;  // the first vector of the current cluster
+  uint64_t seed_ = 0x9E3779B97F4A7C15ull;
+};
+
+}  // namespace
+
+// A window's covariance reduced to T = Q^T C Q, kept so that its vectors are
+// found as the trials need them (find_vectors()).
+struct WindowReduction {
+  WindowReduction(Eigen::Tridiagonalization<MatrixXd> t, std::vector<double> eigenvalues)
+      : tri(std::move(t)), iteration(tri.diagonal(), tri.subDiagonal()), lambda(std::move(eigenvalues)) {}
+  Eigen::Tridiagonalization<MatrixXd> tri;
+  InverseIteration iteration;
+  std::vector<double> lambda;  // T's positive eigenvalues, decreasing (C's / its scale)
+};
+
+namespace {
 
 struct Quantized {
   QuantizedBasis basis;  // the candidates' quantized vectors
@@ -441,7 +481,7 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   const double scale = cov.triangularView<Eigen::Lower>().toDenseMatrix().cwiseAbs().maxCoeff();
   if (!(scale > 0.0)) return a;  // no motion at all: no components
   cov.triangularView<Eigen::Lower>() /= scale;
-  const Eigen::Tridiagonalization<MatrixXd> tri(cov);
+  Eigen::Tridiagonalization<MatrixXd> tri(cov);
   cov.resize(0, 0);
   const VectorXd diagonal = tri.diagonal(), off = tri.subDiagonal();
   Eigen::SelfAdjointEigenSolver<MatrixXd> values;
@@ -455,12 +495,19 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
     a.energy.push_back(e * scale);
   }
   a.count = static_cast<uint32_t>(a.energy.size());
+  if (keep_step == 0.0) {
+    // The reduction kept, no vectors yet: find_vectors() finds them.
+    if (a.count > 0) a.reduction = std::make_shared<WindowReduction>(std::move(tri), std::move(lambda));
+    return a;
+  }
   a.stored = candidate_count(a, keep_step);
   lambda.resize(a.stored);
   if (a.stored == 0) return a;  // (Eigen's Householder product is not defined on no columns)
   MatrixXd v;
   if (a.stored <= rows / kPartialFraction) {
-    v = tri.matrixQ() * tridiagonal_eigenvectors(diagonal, off, lambda);
+    InverseIteration iteration(diagonal, off);
+    iteration.extend(lambda);
+    v = tri.matrixQ() * iteration.vectors();
   } else {
     Eigen::SelfAdjointEigenSolver<MatrixXd> all;
     all.computeFromTridiagonal(diagonal, off, Eigen::ComputeEigenvectors);
@@ -468,6 +515,30 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   }
   a.vectors.assign(v.data(), v.data() + v.size());
   return a;
+}
+
+bool find_vectors(WindowAnalysis& a, uint32_t count) {
+  if (count <= a.stored) return true;
+  if (!a.reduction || count > a.count) return false;
+  WindowReduction& r = *a.reduction;
+  r.iteration.extend(std::span<const double>(r.lambda).first(count));
+  // Q z in blocks of kReductionColumns columns from the first, the last one
+  // padded with zeros: every product has the same shape, so that vector k
+  // takes the same roundings however many calls found it (Eigen's blocking
+  // depends on the shape). A partial last block is done again.
+  const Index rows = 3 * Index{a.n}, first = a.stored / kReductionColumns * kReductionColumns;
+  a.vectors.resize(static_cast<size_t>(first * rows));
+  MatrixXd block(rows, kReductionColumns);
+  for (Index b = first; b < Index{count}; b += kReductionColumns) {
+    const Index cols = std::min<Index>(kReductionColumns, count - b);
+    block.setZero();
+    block.leftCols(cols) = r.iteration.vectors().middleCols(b, cols);
+    const MatrixXd v = r.tri.matrixQ() * block;
+    a.vectors.insert(a.vectors.end(), v.data(), v.data() + cols * rows);
+  }
+  a.stored = count;
+  assert(a.vectors.size() == size_t{count} * 3 * a.n);
+  return true;
 }
 
 CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t index, uint32_t first_frame,

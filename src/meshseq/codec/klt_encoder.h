@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -37,6 +38,8 @@ struct Trajectories {
   void get_frames(uint32_t first, uint32_t count, std::span<float> xyz) const;
 };
 
+struct WindowReduction;  // klt_encoder.cpp
+
 // The eigenvectors of Y Y^T (not centred), by decreasing eigenvalue: every
 // eigenvalue, and the leading `stored` vectors.
 struct WindowAnalysis {
@@ -44,13 +47,22 @@ struct WindowAnalysis {
   std::vector<double> energy;   // the count eigenvalues (squared singular values)
   uint32_t stored = 0;          // vectors held (the first ones), at most count
   std::vector<double> vectors;  // 3n x stored, column-major
+  // Where set, more vectors are found from it (find_vectors()).
+  std::shared_ptr<WindowReduction> reduction;
 };
 // The components code_window() tries at `step` (the leading ones).
 uint32_t candidate_count(const WindowAnalysis& analysis, double step);
-// Holds the vectors of the candidates at `keep_step` (0: all of them).
-// Deterministic: the same trajectories give the same analysis, on up to
-// `threads` threads (0: one per core) or one.
+// Holds the vectors of the candidates at `keep_step`; with 0, none yet but
+// the covariance's reduction to a tridiagonal matrix, from which
+// find_vectors() finds them as they are needed (the window of a file of one
+// window, whose search may go anywhere: finding all its vectors cost more
+// than the rest of its analysis). Deterministic: the same trajectories give
+// the same analysis, on up to `threads` threads (0: one per core) or one.
 WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned threads);
+// Makes `analysis` hold at least `count` vectors (at most analysis.count),
+// from its reduction; false where it holds fewer and has no reduction. The
+// vectors are the same however many calls found them.
+bool find_vectors(WindowAnalysis& analysis, uint32_t count);
 
 // A window coded; `basis` and `coefficients` are what its frames are
 // synthesized from (reconstruct_frames()).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -62,8 +63,17 @@ void expect_eigenpairs(const Trajectories& y, const WindowAnalysis& a) {
   }
 }
 
-// Few vectors kept (found by inverse iteration) and all of them (Eigen's
-// solver), with a multiple singular value and a close cluster among them.
+// Every vector of an analysis that keeps its reduction (step 0).
+WindowAnalysis with_all_vectors(const Trajectories& y) {
+  WindowAnalysis all = analyse_window(y, 0.0, 2);
+  EXPECT_EQ(all.stored, 0u);
+  EXPECT_TRUE(find_vectors(all, all.count));
+  return all;
+}
+
+// Few vectors kept (found by inverse iteration, or Eigen's solver for more
+// than a quarter) and all of them (found from the kept reduction), with a
+// multiple singular value and a close cluster among them.
 TEST(KltAnalysis, KeptVectorsAreOrthonormalEigenvectorsFewOrAll) {
   const std::vector<double> singular = {90, 60, 60, 41, 40.9999, 40.9998, 20, 7, 3, 1};
   for (uint32_t n : {20u, 33u}) {
@@ -71,11 +81,11 @@ TEST(KltAnalysis, KeptVectorsAreOrthonormalEigenvectorsFewOrAll) {
     // is three eigenvalues less than 1e-4 of the largest apart.
     for (double noise : {1e-3, 0.0}) {
       const Trajectories y = low_rank(n, 300, singular, noise, n);
-      const WindowAnalysis all = analyse_window(y, 0.0, 2);
+      const WindowAnalysis all = with_all_vectors(y);
       EXPECT_EQ(all.stored, all.count);
       expect_eigenpairs(y, all);
-      for (uint32_t wanted : {1u, 3u, 6u, 9u}) {
-        ASSERT_LE(wanted, 3 * n / 4);
+      for (uint32_t wanted : {1u, 3u, 6u, 9u, 3 * n / 2}) {
+        if (wanted > all.count) continue;
         for (unsigned threads : {1u, 2u}) {
           const WindowAnalysis few = analyse_window(y, step_keeping(all, wanted), threads);
           EXPECT_EQ(few.stored, wanted) << n;
@@ -84,6 +94,28 @@ TEST(KltAnalysis, KeptVectorsAreOrthonormalEigenvectorsFewOrAll) {
       }
     }
   }
+}
+
+// Vectors found from the reduction a few at a time equal those found at
+// once, bit for bit (a search's trials find more as their steps get finer);
+// an analysis without its reduction finds none.
+TEST(KltAnalysis, VectorsFoundInStepsEqualThoseFoundAtOnce) {
+  const std::vector<double> singular = {90, 60, 60, 41, 40.9999, 40.9998, 20, 7, 3, 1};
+  const Trajectories y = low_rank(20, 300, singular, 1e-3, 7);
+  const WindowAnalysis all = with_all_vectors(y);
+  WindowAnalysis steps = analyse_window(y, 0.0, 1);
+  for (uint32_t count : {2u, 2u, 5u, 6u, 30u, all.count}) {
+    ASSERT_TRUE(find_vectors(steps, count));
+    ASSERT_EQ(steps.stored, count);
+    ASSERT_EQ(steps.vectors.size(), size_t{count} * 60);
+    EXPECT_TRUE(std::equal(steps.vectors.begin(), steps.vectors.end(), all.vectors.begin())) << count;
+  }
+  EXPECT_FALSE(find_vectors(steps, all.count + 1));
+  WindowAnalysis few = analyse_window(y, step_keeping(all, 3), 2);
+  EXPECT_TRUE(find_vectors(few, 2));
+  EXPECT_EQ(few.stored, 3u);
+  EXPECT_FALSE(find_vectors(few, 4));
+  EXPECT_EQ(few.stored, 3u);
 }
 
 // A rank-deficient window: every frame the same (rank 3 at most), and one
@@ -107,7 +139,8 @@ TEST(KltAnalysis, DegenerateWindows) {
   Trajectories one;
   one.resize(30, 1);
   for (uint32_t i = 0; i < 90; ++i) one.values[i] = std::sin(0.7 * i) + 0.1 * i;
-  for (double step : {0.0, 1e-3}) expect_eigenpairs(one, analyse_window(one, step, 2));
+  expect_eigenpairs(one, with_all_vectors(one));
+  expect_eigenpairs(one, analyse_window(one, 1e-3, 2));
 
   // A step so coarse that no component is a candidate: energies, no vectors.
   const WindowAnalysis coarse = analyse_window(constant, 1e30, 2);
@@ -118,10 +151,12 @@ TEST(KltAnalysis, DegenerateWindows) {
   Trajectories still;
   still.resize(10, 20);
   std::fill(still.values.begin(), still.values.end(), 0.0);
-  const WindowAnalysis none = analyse_window(still, 0.0, 2);
+  WindowAnalysis none = analyse_window(still, 0.0, 2);
   EXPECT_EQ(none.count, 0u);
   EXPECT_EQ(none.stored, 0u);
   EXPECT_TRUE(none.vectors.empty());
+  EXPECT_TRUE(find_vectors(none, 0));
+  EXPECT_FALSE(find_vectors(none, 1));
 }
 
 }  // namespace
