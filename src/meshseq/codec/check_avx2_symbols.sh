@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # check_avx2_symbols.sh OBJECT: fails when the AVX2 object file
-# (klt_products_avx2.cpp) defines a global or weak symbol other than its two
+# (klt_products_avx2.cpp) defines a global or weak symbol other than its three
 # functions and symbols that name Eigen's renamed namespace (its templates, or
 # templates of the standard library instantiated on its types: no other file
 # can define those). Any other symbol (an inline or template function of the
@@ -13,7 +13,7 @@ obj=$1
 # Defined symbols with external or weak linkage (upper-case types, u, V, W);
 # type information is data, the same in every file that defines it.
 bad=$(nm -C --defined-only "$obj" | awk '$2 ~ /^[A-Zuvw]$/ { $1 = ""; print }' |
-  grep -v -E 'meshseq_eigen_avx2::|^ [A-Z] meshseq::codec::(rank_update_lower_avx2|transposed_product_avx2)\(|^ V DW\.ref\.__gxx_personality_v0$|^ V typeinfo (name )?for ' || true)
+  grep -v -E 'meshseq_eigen_avx2::|^ [A-Z] meshseq::codec::(rank_update_lower_avx2|transposed_product_avx2|tridiagonalize_avx2)\(|^ V DW\.ref\.__gxx_personality_v0$|^ V typeinfo (name )?for ' || true)
 count=$(nm -C --defined-only "$obj" | grep -c 'meshseq_eigen_avx2::' || true)
 if [ -n "$bad" ]; then
   echo "check_avx2_symbols: $obj defines symbols the baseline build may define too:" >&2
@@ -24,4 +24,4 @@ if [ "$count" = 0 ]; then
   echo "check_avx2_symbols: no Eigen symbol in its renamed namespace in $obj (the rename did not take)" >&2
   exit 1
 fi
-echo "check_avx2_symbols: $obj defines its two functions and $count of Eigen's, in meshseq_eigen_avx2"
+echo "check_avx2_symbols: $obj defines its three functions and $count of Eigen's, in meshseq_eigen_avx2"

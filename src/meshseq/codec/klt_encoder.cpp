@@ -206,14 +206,47 @@ class InverseIteration {
   uint64_t seed_ = 0x9E3779B97F4A7C15ull;
 };
 
+// A symmetric C reduced to a tridiagonal T = Q^T C Q, Q kept as Householder
+// reflectors in Eigen's packed form.
+struct Tridiagonal {
+  MatrixXd packed;
+  VectorXd h, diagonal, sub;
+  // Q, as Eigen's Tridiagonalization::matrixQ() has it.
+  Eigen::HouseholderSequence<MatrixXd, VectorXd> q() const {
+    return Eigen::HouseholderSequence<MatrixXd, VectorXd>(packed, h).setLength(packed.rows() - 1).setShift(1);
+  }
+};
+
+// C (its lower triangle) reduced; Eigen's Tridiagonalization, AVX2 + FMA
+// where the CPU has them.
+Tridiagonal tridiagonalize(MatrixXd c) {
+  Tridiagonal t;
+  const Index n = c.rows();
+#if MESHSEQ_KLT_AVX2
+  if (klt_products_avx2() && n >= 2) {
+    t.h.resize(n - 1), t.diagonal.resize(n), t.sub.resize(n - 1);
+    tridiagonalize_avx2(c.data(), n, t.h.data(), t.diagonal.data(), t.sub.data());
+    t.packed = std::move(c);
+    return t;
+  }
+#endif
+  const Eigen::Tridiagonalization<MatrixXd> tri(c);
+  c.resize(0, 0);
+  t.packed = tri.packedMatrix();
+  t.h = tri.householderCoefficients();
+  t.diagonal = tri.diagonal();
+  t.sub = tri.subDiagonal();
+  return t;
+}
+
 }  // namespace
 
-// A window's covariance reduced to T = Q^T C Q, kept so that its vectors are
-// found as the trials need them (find_vectors()).
+// A window's covariance reduced, kept so that its vectors are found as the
+// trials need them (find_vectors()).
 struct WindowReduction {
-  WindowReduction(Eigen::Tridiagonalization<MatrixXd> t, std::vector<double> eigenvalues)
-      : tri(std::move(t)), iteration(tri.diagonal(), tri.subDiagonal()), lambda(std::move(eigenvalues)) {}
-  Eigen::Tridiagonalization<MatrixXd> tri;
+  WindowReduction(Tridiagonal t, std::vector<double> eigenvalues)
+      : tri(std::move(t)), iteration(tri.diagonal, tri.sub), lambda(std::move(eigenvalues)) {}
+  Tridiagonal tri;
   InverseIteration iteration;
   std::vector<double> lambda;  // T's positive eigenvalues, decreasing (C's / its scale)
 };
@@ -327,6 +360,26 @@ CodedFields code_fields(const Coefficients& c, float q, uint32_t first_stream, c
   }
   run_all(tasks, {}, threads);
   return out;
+}
+
+// out = G^-1 R, the least-squares coefficients from the normal equations
+// (G = B^T B, K x K; R = B^T Y, K x cols; both column-major): G's inverse
+// times R, a product (AVX2 + FMA where the CPU has them) on two halves of
+// the columns. B's columns are quantized unit vectors, nearly orthonormal,
+// so G is close to the identity and its inverse as accurate as two
+// triangular solves per column, which took 3-4 times as long.
+void least_squares(const MatrixXd& g, const double* r, Index cols, double* out, unsigned threads) {
+  const Index k = g.rows();
+  MatrixXd inverse = g.ldlt().solve(MatrixXd::Identity(k, k));
+  inverse = (0.5 * (inverse + inverse.transpose())).eval();  // exactly symmetric: G^-T R = G^-1 R
+  [[maybe_unused]] const bool avx2 = klt_products_avx2();
+  in_two_halves(cols, threads, [&](int, Index first, Index count) {
+#if MESHSEQ_KLT_AVX2
+    if (avx2) return transposed_product_avx2(inverse.data(), k, k, r + first * k, count, out + first * k, k);
+#endif
+    Eigen::Map<MatrixXd>(out + first * k, k, count).noalias() =
+        inverse * Eigen::Map<const MatrixXd>(r + first * k, k, count);
+  });
 }
 
 // Bits of component k's coefficients coded alone (one frame, x only) and
@@ -481,9 +534,8 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   const double scale = cov.triangularView<Eigen::Lower>().toDenseMatrix().cwiseAbs().maxCoeff();
   if (!(scale > 0.0)) return a;  // no motion at all: no components
   cov.triangularView<Eigen::Lower>() /= scale;
-  Eigen::Tridiagonalization<MatrixXd> tri(cov);
-  cov.resize(0, 0);
-  const VectorXd diagonal = tri.diagonal(), off = tri.subDiagonal();
+  Tridiagonal tri = tridiagonalize(std::move(cov));
+  const VectorXd &diagonal = tri.diagonal, &off = tri.sub;
   Eigen::SelfAdjointEigenSolver<MatrixXd> values;
   values.computeFromTridiagonal(diagonal, off, Eigen::EigenvaluesOnly);
   // Eigen sorts increasingly; the components with some energy, decreasingly.
@@ -507,11 +559,11 @@ WindowAnalysis analyse_window(const Trajectories& y, double keep_step, unsigned 
   if (a.stored <= rows / kPartialFraction) {
     InverseIteration iteration(diagonal, off);
     iteration.extend(lambda);
-    v = tri.matrixQ() * iteration.vectors();
+    v = tri.q() * iteration.vectors();
   } else {
     Eigen::SelfAdjointEigenSolver<MatrixXd> all;
     all.computeFromTridiagonal(diagonal, off, Eigen::ComputeEigenvectors);
-    v = tri.matrixQ() * all.eigenvectors().rowwise().reverse().leftCols(a.stored);
+    v = tri.q() * all.eigenvectors().rowwise().reverse().leftCols(a.stored);
   }
   a.vectors.assign(v.data(), v.data() + v.size());
   return a;
@@ -533,7 +585,7 @@ bool find_vectors(WindowAnalysis& a, uint32_t count) {
     const Index cols = std::min<Index>(kReductionColumns, count - b);
     block.setZero();
     block.leftCols(cols) = r.iteration.vectors().middleCols(b, cols);
-    const MatrixXd v = r.tri.matrixQ() * block;
+    const MatrixXd v = r.tri.q() * block;
     a.vectors.insert(a.vectors.end(), v.data(), v.data() + cols * rows);
   }
   a.stored = count;
@@ -575,10 +627,7 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     });
     const MatrixXd btb = qb.b.transpose() * qb.b;
     Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
-    const Eigen::LDLT<MatrixXd> ldlt(btb);
-    in_two_halves(ym.cols(), threads, [&](int, Index first, Index count) {
-      c.middleCols(first, count) = ldlt.solve(bty_map.middleCols(first, count));
-    });
+    least_squares(btb, bty_map.data(), vertices, c.data(), threads);
     std::vector<double> kept_bits;
     const std::vector<uint32_t> kept = choose_components(qb, bty_map, btb, c, step, graph, threads, &kept_bits);
     const Index k_count = static_cast<Index>(kept.size());
@@ -599,14 +648,16 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
           kept_btb(static_cast<Index>(i), static_cast<Index>(j)) = btb(k, kept[j]);
       }
       qb = Quantized{};
-      Eigen::Map<MatrixXd> kty(scratch.coefficients.data(), k_count, vertices);
+      // The kept rows of B^T Y, packed in place (row i of column v moves
+      // back from kept[i] >= i, each read before its place is written).
+      double* kept_bty = scratch.products.data();
       for (Index v = 0; v < Index{vertices}; ++v) {
-        for (Index i = 0; i < k_count; ++i) kty(i, v) = bty_map(kept[static_cast<size_t>(i)], v);
+        for (Index i = 0; i < k_count; ++i) {
+          kept_bty[v * k_count + i] = kept_bty[v * Index{candidates} + kept[static_cast<size_t>(i)]];
+        }
       }
-      const Eigen::LDLT<MatrixXd> kept_ldlt(kept_btb);
-      in_two_halves(kty.cols(), threads, [&](int, Index first, Index count) {
-        kty.middleCols(first, count) = kept_ldlt.solve(kty.middleCols(first, count));
-      });
+      Eigen::Map<MatrixXd> kty(scratch.coefficients.data(), k_count, vertices);
+      least_squares(kept_btb, kept_bty, vertices, kty.data(), threads);
       basis_bytes = encode_basis(basis);
       const uint32_t first_stream =
           balanced_split(kept_bits, vertices, static_cast<double>(basis.rows) * basis.components);

@@ -1,4 +1,5 @@
-// AVX2 + FMA copies of the KLT encoder's large products (klt_products.h).
+// AVX2 + FMA copies of the KLT encoder's large products and its reduction to
+// a tridiagonal matrix (klt_products.h).
 // This file alone is compiled with -mavx2 -mfma (src/meshseq/codec/
 // CMakeLists.txt). Eigen's templates instantiated here are in a namespace of
 // their own, so the linker cannot merge them with the baseline copies the
@@ -8,6 +9,7 @@
 // file's symbols and fails on any other global or weak one.
 #define Eigen meshseq_eigen_avx2
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #undef Eigen
 
 #include "meshseq/codec/klt_products.h"
@@ -29,6 +31,16 @@ void transposed_product_avx2(const double* b, ptrdiff_t rows, ptrdiff_t k, const
   meshseq_eigen_avx2::Map<M, 0, meshseq_eigen_avx2::OuterStride<>> o(out, k, cols,
                                                                      meshseq_eigen_avx2::OuterStride<>(ld_out));
   o.noalias() = bm.transpose() * ym;
+}
+
+void tridiagonalize_avx2(double* a, ptrdiff_t n, double* h, double* diagonal, double* sub) {
+  using M = meshseq_eigen_avx2::Matrix<double, meshseq_eigen_avx2::Dynamic, meshseq_eigen_avx2::Dynamic>;
+  using V = meshseq_eigen_avx2::Matrix<double, meshseq_eigen_avx2::Dynamic, 1>;
+  meshseq_eigen_avx2::Map<M> am(a, n, n);
+  meshseq_eigen_avx2::Map<V> hm(h, n - 1);
+  meshseq_eigen_avx2::internal::tridiagonalization_inplace(am, hm);
+  meshseq_eigen_avx2::Map<V>(diagonal, n) = am.diagonal();
+  meshseq_eigen_avx2::Map<V>(sub, n - 1) = am.template diagonal<-1>();
 }
 
 }  // namespace meshseq::codec
