@@ -3,7 +3,8 @@
 // loads msq.js in a dedicated worker of a blank page of the viewer's origin
 // (cross-origin isolated, as the viewer's workers are) and decodes the file
 // RUNS times (default 5); with `one` the one-thread decoder. Prints the
-// fastest run as JSON.
+// fastest run as JSON, and the first run's time; untimed runs for at least
+// $MESHSEQ_BENCH_WARMUP_SECONDS (default 3) come first, as in node_decode.mjs.
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -34,8 +35,8 @@ try {
   // (three/MSQWorker.js): there the decoder's threads wait by Atomics.wait. On
   // the page's own thread, where waiting is not allowed, emscripten spins
   // instead, and the spinning thread competes with the workers for the cores.
-  const result = await page.evaluate(async ({ msqUrl, runs, oneThread }) => {
-    const loop = async ({ origin, msqUrl, runs, oneThread }) => {
+  const result = await page.evaluate(async ({ msqUrl, runs, oneThread, warmup }) => {
+    const loop = async ({ origin, msqUrl, runs, oneThread, warmup }) => {
       const { MsqFile } = await import(new URL('/msq.js', origin).href);
       const bytes = await (await fetch(msqUrl)).arrayBuffer();
       let into = null;  // reused, as node_decode.mjs does
@@ -50,13 +51,15 @@ try {
         f.close();
         return r;
       };
-      await once();
+      const warmStart = performance.now();
+      const first = await once();
+      while (performance.now() - warmStart < warmup) await once();
       let best = null;
       for (let i = 0; i < runs; ++i) {
         const r = await once();
         if (!best || r.seconds < best.seconds) best = r;
       }
-      return { ...best, isolated: crossOriginIsolated };
+      return { ...best, first: first.seconds, isolated: crossOriginIsolated };
     };
     const source = `const loop = ${loop.toString()};\n` +
       'self.onmessage = async ({ data }) => { try { self.postMessage(await loop(data)); } ' +
@@ -65,14 +68,14 @@ try {
     const r = await new Promise((resolve) => {
       worker.onmessage = ({ data }) => resolve(data);
       worker.onerror = (e) => resolve({ error: e.message });
-      worker.postMessage({ origin: location.origin, msqUrl, runs, oneThread });
+      worker.postMessage({ origin: location.origin, msqUrl, runs, oneThread, warmup });
     });
     worker.terminate();
     if (r.error) throw new Error(r.error);
     return { ...r, engine: navigator.userAgent.match(/Chrome\/[\d.]+/)?.[0] ?? 'chromium' };
-  }, { msqUrl, runs, oneThread });
+  }, { msqUrl, runs, oneThread, warmup: 1000 * Number(process.env.MESHSEQ_BENCH_WARMUP_SECONDS ?? 3) });
   console.log(JSON.stringify({
-    engine: result.engine, file, runs, threads: result.threads, isolated: result.isolated, seconds: result.seconds, frames_per_second: result.frames / result.seconds,
+    engine: result.engine, file, runs, threads: result.threads, isolated: result.isolated, seconds: result.seconds, first_seconds: result.first, frames_per_second: result.frames / result.seconds,
     mvertices_per_second: (result.frames * result.vertices) / result.seconds / 1e6,
   }));
 } finally {

@@ -1,9 +1,12 @@
 // WASM decode throughput in Node: node node_decode.mjs FILE.msq [RUNS] [one]
 // Opens the file and decodes every GOF, RUNS times (default 5), with the
 // threaded decoder (msq.js's default in Node) or, with `one`, the one-thread
-// one; prints the fastest run as JSON (seconds, frames/s, M vertices/s). A
-// first untimed run warms up the JIT and the WASM tier-up, as a player that
-// decodes a long file would be after its first GOFs.
+// one; prints the fastest run as JSON (seconds, frames/s, M vertices/s) and
+// the first run's time (first_seconds). Untimed runs for at least
+// $MESHSEQ_BENCH_WARMUP_SECONDS (default 3) come first: V8 compiles WASM to
+// baseline code and optimizes a function once it is hot, in the background,
+// so the first runs are slower (chicken in Chromium took 59 ms at first, 17
+// after about ten runs), as a player is in its first seconds.
 import fs from 'node:fs';
 import { MsqFile } from '../msq.js';
 
@@ -31,13 +34,16 @@ async function once() {
   return { seconds, frames, vertices, threads: f.threads };
 }
 
-await once();
+const warmup = 1000 * Number(process.env.MESHSEQ_BENCH_WARMUP_SECONDS ?? 3);
+const warmStart = performance.now();
+const first = await once();
+while (performance.now() - warmStart < warmup) await once();
 let best = null;
 for (let i = 0; i < runs; ++i) {
   const r = await once();
   if (!best || r.seconds < best.seconds) best = r;
 }
 console.log(JSON.stringify({
-  engine: `node ${process.version}`, file, runs, threads: best.threads, seconds: best.seconds,
+  engine: `node ${process.version}`, file, runs, threads: best.threads, seconds: best.seconds, first_seconds: first.seconds,
   frames_per_second: best.frames / best.seconds, mvertices_per_second: (best.frames * best.vertices) / best.seconds / 1e6,
 }));
