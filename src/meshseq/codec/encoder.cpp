@@ -82,7 +82,7 @@ constexpr double kKltModelNoise = 1.09;
 // needed more): a search that goes finer analyses a window again.
 constexpr double kKltKeepFactor = 4.0;
 // The frames that the error and the reconstruction take at a time, by size.
-constexpr size_t kKltFrameBytes = size_t{256} << 10;
+constexpr size_t kKltFrameBytes = size_t{1} << 20;
 
 // One encode: the file's head (header, connectivity), the plan of the rate
 // control (its first pass), the GOFs in order, the tail.
