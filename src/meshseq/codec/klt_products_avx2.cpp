@@ -36,11 +36,18 @@ void transposed_product_avx2(const double* b, ptrdiff_t rows, ptrdiff_t k, const
 void tridiagonalize_avx2(double* a, ptrdiff_t n, double* h, double* diagonal, double* sub) {
   using M = meshseq_eigen_avx2::Matrix<double, meshseq_eigen_avx2::Dynamic, meshseq_eigen_avx2::Dynamic>;
   using V = meshseq_eigen_avx2::Matrix<double, meshseq_eigen_avx2::Dynamic, 1>;
-  meshseq_eigen_avx2::Map<M> am(a, n, n);
-  meshseq_eigen_avx2::Map<V> hm(h, n - 1);
-  meshseq_eigen_avx2::internal::tridiagonalization_inplace(am, hm);
-  meshseq_eigen_avx2::Map<V>(diagonal, n) = am.diagonal();
-  meshseq_eigen_avx2::Map<V>(sub, n - 1) = am.template diagonal<-1>();
+  // On a copy aligned for AVX (32 bytes, this file's Eigen allocates so): the
+  // reduction's matrix-vector products go straight through the matrix, and
+  // their vector loops start at its first aligned element, so their
+  // roundings would depend on where malloc put `a` (16-byte aligned), and two
+  // encodes of the same input could differ.
+  M work = meshseq_eigen_avx2::Map<const M>(a, n, n);
+  V coefficients(n - 1);
+  meshseq_eigen_avx2::internal::tridiagonalization_inplace(work, coefficients);
+  meshseq_eigen_avx2::Map<M>(a, n, n) = work;
+  meshseq_eigen_avx2::Map<V>(h, n - 1) = coefficients;
+  meshseq_eigen_avx2::Map<V>(diagonal, n) = work.diagonal();
+  meshseq_eigen_avx2::Map<V>(sub, n - 1) = work.template diagonal<-1>();
 }
 
 }  // namespace meshseq::codec
