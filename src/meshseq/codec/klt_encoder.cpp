@@ -382,35 +382,52 @@ void least_squares(const MatrixXd& g, const double* r, Index cols, double* out, 
   });
 }
 
-// Bits of component k's coefficients coded alone (one frame, x only) and
-// their dequantized values.
-double code_alone(const Coefficients& c, Index k, float q, const CodingGraph& graph, VectorXd* dequantized) {
-  const uint32_t vertices = static_cast<uint32_t>(c.cols());
-  std::vector<float> input(3 * size_t{vertices}, 0.0f);
-  for (uint32_t v = 0; v < vertices; ++v) input[3 * size_t{v}] = static_cast<float>(c(k, v));
-  std::vector<int32_t> values(input.size(), 0);
-  Predictors predictors{};
-  SpatialFrame f;
-  f.values = values.data();
-  f.predictors = &predictors;
-  f.input = input.data();
-  f.step = {q, 1.0f, 1.0f};
-  spatial_quantize(std::span<const SpatialFrame>(&f, 1), graph, true);
-  const double bits =
-      8.0 * static_cast<double>(encode_spatial(std::span<const SpatialFrame>(&f, 1), graph, true).size());
-  dequantized->resize(vertices);
-  for (uint32_t v = 0; v < vertices; ++v) (*dequantized)[v] = dequantize(values[3 * size_t{v}], q, kFractionBits);
+// Bits of one component's coefficients coded alone (one frame, x only),
+// from `row` (its V coefficients), which becomes their dequantized values.
+double code_alone(float* row, uint32_t vertices, float q, const CodingGraph& graph) {
+  std::vector<int32_t> frame(3 * size_t{vertices});  // position layout
+  const Predictor predictor =
+      spatial_quantize_first_axis(std::span<const float>(row, vertices), q, graph, frame.data());
+  const double bits = 8.0 * static_cast<double>(encode_first_axis(frame.data(), predictor, graph).size());
+  for (uint32_t v = 0; v < vertices; ++v) row[v] = dequantize(frame[3 * size_t{graph.position[v]}], q, kFractionBits);
   return bits;
+}
+
+// Between the K x V column-major coefficients and K rows of V floats each
+// (`rows`), by tiles of 16 vertices: a row of `c` read or written on its own
+// misses the cache at every vertex. The coefficients are coded as floats
+// and dequantize to floats, so nothing is lost.
+constexpr Index kTile = 16;
+void to_rows(const Eigen::Map<MatrixXd>& c, float* rows) {
+  const Index k_count = c.rows(), vertices = c.cols();
+  for (Index first = 0; first < vertices; first += kTile) {
+    const Index last = std::min(vertices, first + kTile);
+    for (Index k = 0; k < k_count; ++k) {
+      for (Index v = first; v < last; ++v) rows[k * vertices + v] = static_cast<float>(c(k, v));
+    }
+  }
+}
+void from_rows(const float* rows, Eigen::Map<MatrixXd>& c) {
+  const Index k_count = c.rows(), vertices = c.cols();
+  for (Index first = 0; first < vertices; first += kTile) {
+    const Index last = std::min(vertices, first + kTile);
+    for (Index k = 0; k < k_count; ++k) {
+      for (Index v = first; v < last; ++v) c(k, v) = rows[k * vertices + v];
+    }
+  }
 }
 
 // The components worth their bits among the candidates (indices into them),
 // and in `kept_bits` the bits of their coefficients coded alone. `c` (the
 // candidates' least-squares coefficients) becomes their dequantized values,
-// each row coded alone; `bty` is B^T Y and `btb` B^T B.
+// each row coded alone; `bty` is B^T Y and `btb` B^T B; `rows` has room for
+// c's values as floats.
 std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients& bty, const MatrixXd& btb,
                                         Eigen::Map<MatrixXd>& c, float q, const CodingGraph& graph, unsigned threads,
-                                        std::vector<double>* kept_bits) {
+                                        float* rows, std::vector<double>* kept_bits) {
   const Index k_count = c.rows();
+  const uint32_t vertices = static_cast<uint32_t>(c.cols());
+  to_rows(c, rows);
   std::vector<double> bits(static_cast<size_t>(k_count)), coefficient_bits(static_cast<size_t>(k_count));
   // Each candidate coded alone, independently: interleaved over the
   // threads (task i takes i, i + stride, ..., so that the costlier
@@ -420,9 +437,8 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
   for (Index first = 0; first < stride; ++first) {
     tasks.emplace_back([&, first] {
       for (Index k = first; k < k_count; k += stride) {
-        VectorXd row;
-        bits[static_cast<size_t>(k)] = coefficient_bits[static_cast<size_t>(k)] = code_alone(c, k, q, graph, &row);
-        c.row(k) = row.transpose();
+        bits[static_cast<size_t>(k)] = coefficient_bits[static_cast<size_t>(k)] =
+            code_alone(rows + k * Index{vertices}, vertices, q, graph);
         QuantizedBasis one;
         one.rows = qb.basis.rows;
         one.components = 1;
@@ -436,6 +452,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
     });
   }
   run_all(tasks, {}, threads);
+  from_rows(rows, c);
   // The squared error that dropping component k adds to the reconstruction
   // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2,
   // where b_k^T R cq_k = (B^T Y)_k . cq_k - (B^T B G)_kk with G = Cq Cq^T:
@@ -495,8 +512,10 @@ void KltScratch::reserve(uint32_t candidates, uint32_t vertices) {
   // Freed before the larger ones are allocated.
   coefficients = {};
   products = {};
+  rows = {};
   coefficients.resize(size);
   products.resize(size);
+  rows.resize(size);
 }
 
 uint32_t candidate_count(const WindowAnalysis& a, double step) {
@@ -629,7 +648,8 @@ CodedWindow code_window(const WindowAnalysis& a, const Trajectories& y, uint32_t
     Eigen::Map<MatrixXd> c(scratch.coefficients.data(), candidates, vertices);
     least_squares(btb, bty_map.data(), vertices, c.data(), threads);
     std::vector<double> kept_bits;
-    const std::vector<uint32_t> kept = choose_components(qb, bty_map, btb, c, step, graph, threads, &kept_bits);
+    const std::vector<uint32_t> kept =
+        choose_components(qb, bty_map, btb, c, step, graph, threads, scratch.rows.data(), &kept_bits);
     const Index k_count = static_cast<Index>(kept.size());
     QuantizedBasis basis;
     basis.rows = qb.basis.rows;

@@ -79,6 +79,7 @@ struct CodedWindow {
 // and windows do not allocate them anew.
 struct KltScratch {
   HugeBuffer<double> coefficients, products;  // each written in full before it is read
+  HugeBuffer<float> rows;                     // the candidates' coefficients row by row
   // Room for `candidates` (more than that are allocated anew).
   void reserve(uint32_t candidates, uint32_t vertices);
 };

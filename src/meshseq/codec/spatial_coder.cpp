@@ -303,6 +303,62 @@ int64_t predict_value(Predictor p, const int32_t* cur, const int32_t* ref, const
       return spatial_prediction(p, Spatial{cur, nullptr}, graph, j, axis, lf);
   }
 }
+std::vector<uint8_t> encode_first_axis(const int32_t* cur, Predictor predictor, const CodingGraph& g) {
+  // code_stream() for one LF frame without a reference whose other two axes
+  // are zero with predictor kPrevious: their residuals are zero, their
+  // neighbour sums zero (contexts: bucket 0, no temporal, no sign), and a
+  // vertex with a nonzero residual has it on the first axis.
+  const uint32_t n = static_cast<uint32_t>(g.order.size());
+  Encoding e;
+  auto ctx = std::make_unique<Contexts>();
+  const uint32_t ids[3] = {static_cast<uint32_t>(predictor), static_cast<uint32_t>(Predictor::kPrevious),
+                           static_cast<uint32_t>(Predictor::kPrevious)};
+  for (int axis = 0; axis < 3; ++axis) {
+    uint32_t id = ids[axis];
+    e.symbol(ctx->predictor[static_cast<size_t>(axis)], id);
+  }
+  const Predictor chosen[3] = {predictor, Predictor::kPrevious, Predictor::kPrevious};
+  const bool values = Needs(chosen).values;
+  std::vector<int32_t> res(n, 0);
+  std::vector<uint32_t> mag(n, 0);
+  for (uint32_t j = 0; j < n; ++j) {
+    const uint32_t* nb = g.neighbours.data() + g.offsets[j];
+    const uint32_t count = g.offsets[j + 1] - g.offsets[j];
+    NeighbourSums sums;
+    if (values) {
+      sum_neighbours<true, false, false>(nb, count, cur, nullptr, nullptr, sums);
+    }
+    uint32_t total = 0;
+    for (uint32_t i = 0; i < count; ++i) total += mag[nb[i]];
+    if (count == 0 && j > 0) total = mag[j - 1];
+    const int64_t pred = predict_axis(predictor, 0, sums, count, cur, nullptr, g.parallelogram[j], j, true);
+    const int64_t r = (value_at(cur, j, 0) - pred) / kFractionOne;
+    int any = r != 0;
+    e.bit(ctx->vertex_zero[static_cast<size_t>(bucket(twice_mean_of(total, std::max(count, 1u))))][0], any);
+    if (any) {
+      uint32_t sum = 0;
+      int64_t signed_sum = 0;
+      if (count) {
+        for (uint32_t i = 0; i < count; ++i) sum += magnitude(res[nb[i]]), signed_sum += res[nb[i]];
+      } else if (j > 0) {
+        sum = magnitude(res[j - 1]), signed_sum = res[j - 1];
+      }
+      const int b = bucket(twice_mean_of(sum, std::max(count, 1u)));
+      const int sign = signed_sum == 0 ? 0 : (signed_sum > 0 ? 1 : 2);
+      int nonzero = 1, negative = r < 0, zero = 0;
+      e.bit(ctx->zero[0][static_cast<size_t>(b)][0][0], nonzero);
+      e.bit(ctx->sign[0][static_cast<size_t>(sign)], negative);
+      uint32_t m1 = static_cast<uint32_t>(std::llabs(r)) - 1;
+      e.mag(ctx->mag[0][static_cast<size_t>(std::min(b, 3))], m1);
+      e.bit(ctx->zero[1][0][0][1], zero);
+      e.bit(ctx->zero[2][0][0][1], zero);
+    }
+    mag[j] = any ? std::min<uint32_t>(magnitude(r), 1u << 16) : 0;
+    res[j] = static_cast<int32_t>(r);
+  }
+  return e.enc.finish();
+}
+
 std::vector<uint8_t> encode_spatial(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf) {
   Encoding e;
   SpatialScratch scratch;

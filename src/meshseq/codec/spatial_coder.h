@@ -80,6 +80,11 @@ struct SpatialScratch {
   std::vector<uint32_t> mag3, prev_mag3;
 };
 std::vector<uint8_t> encode_spatial(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf);
+// encode_spatial() of one LF frame without a reference, `cur` in position
+// layout (3 values per position) with its second and third axes zero and
+// their predictor kPrevious (spatial_quantize_first_axis() makes such
+// frames): the same bytes, in a fraction of the time.
+std::vector<uint8_t> encode_first_axis(const int32_t* cur, Predictor predictor, const CodingGraph& graph);
 bool decode_spatial(std::span<const uint8_t> bytes, std::span<const SpatialFrame> frames, const CodingGraph& graph,
                     bool lf, SpatialScratch* scratch = nullptr);
 // Why and where decode_spatial() failed on `bytes` (it decodes them again;

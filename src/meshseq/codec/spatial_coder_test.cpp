@@ -202,6 +202,61 @@ TEST(SpatialCoder, RoundTripsExactlyOnBoundariesComponentsAndIsolatedVertices) {
   }
 }
 
+// The KLT encoder's component coded alone (first axis only) quantizes and
+// codes exactly as the general quantizer and coder do on that frame: the
+// same predictors, values and bytes, on every test mesh and order, at fine
+// and coarse steps, with values beyond the grid's range too.
+TEST(SpatialCoder, FirstAxisAloneEqualsTheGeneralPath) {
+  std::mt19937 rng(11);
+  std::normal_distribution<float> normal;
+  for (const Mesh& m : test_meshes()) {
+    std::vector<CodingGraph> graphs;
+    graphs.push_back(make_breadth_first_graph(m.c));
+    std::vector<uint32_t> shuffled(m.c.vertex_count);
+    std::iota(shuffled.begin(), shuffled.end(), 0u);
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    graphs.push_back(make_graph_in_order(m.c, shuffled));
+    for (size_t gi = 0; gi < graphs.size(); ++gi) {
+      const CodingGraph& g = graphs[gi];
+      const uint32_t n = m.c.vertex_count;
+      for (float scale : {0.0f, 0.01f, 1.0f, 30.0f, 1e9f}) {
+        for (float step : {0.003f, 0.05f, 1.0f}) {
+          const std::string where = m.name + (gi == 0 ? ", breadth-first" : ", shuffled") + ", scale " +
+                                    std::to_string(scale) + ", step " + std::to_string(step);
+          std::vector<float> x(n), input(3 * size_t{n}, 0.0f);
+          for (uint32_t v = 0; v < n; ++v) {
+            // A smooth field plus noise: the predictors differ in cost.
+            x[v] = scale * (0.3f * static_cast<float>(v % 7) + normal(rng));
+            input[3 * size_t{v}] = x[v];
+          }
+          std::vector<int32_t> values(3 * size_t{n}, 0);
+          Predictors predictors{};
+          SpatialFrame f;
+          f.values = values.data();
+          f.predictors = &predictors;
+          f.input = input.data();
+          f.step = {step, 1.0f, 1.0f};
+          spatial_quantize(std::span<const SpatialFrame>(&f, 1), g, true);
+          const std::vector<uint8_t> bytes = encode_spatial(std::span<const SpatialFrame>(&f, 1), g, true);
+
+          std::vector<int32_t> cur(3 * size_t{n}, -1);
+          const Predictor p = spatial_quantize_first_axis(x, step, g, cur.data());
+          EXPECT_EQ(static_cast<uint8_t>(p), predictors[0]) << where;
+          EXPECT_EQ(predictors[1], static_cast<uint8_t>(Predictor::kPrevious)) << where;
+          EXPECT_EQ(predictors[2], static_cast<uint8_t>(Predictor::kPrevious)) << where;
+          for (uint32_t v = 0; v < n; ++v) {
+            const size_t j = 3 * size_t{g.position[v]};
+            ASSERT_EQ(cur[j], values[3 * size_t{v}]) << where << ", vertex " << v;
+            ASSERT_EQ(cur[j + 1], 0) << where;
+            ASSERT_EQ(cur[j + 2], 0) << where;
+          }
+          EXPECT_EQ(encode_first_axis(cur.data(), p, g), bytes) << where;
+        }
+      }
+    }
+  }
+}
+
 TEST(SpatialCoder, CorruptStreamsFailOrStayInRange) {
   std::mt19937 rng(11);
   const Mesh m = test_meshes()[1];

@@ -31,6 +31,28 @@ inline uint32_t residual_cost(int64_t r) {
 // extra error is small (docs/DECISIONS.md, "Dead zone").
 constexpr double kDeadZone = 0.12;
 
+// The value on the fixed-point grid around `pred` nearest x (the dead zone
+// taken off |x - pred|), within the decoder's range.
+inline int32_t quantize_around(double x, int64_t pred) {
+  // Round |e| - kDeadZone half up, by truncation (no libm call).
+  const double e = (x - static_cast<double>(pred)) / kFractionOne;
+  const double magnitude_rounded = std::max(0.0, std::abs(e) + 0.5 - kDeadZone);
+  int64_t r = static_cast<int64_t>(std::min(magnitude_rounded, 4.0e9));
+  if (e < 0) r = -r;
+  int64_t v = pred + r * kFractionOne;
+  if (v > kMaxSpatialValue) v = pred + (kMaxSpatialValue - pred) / kFractionOne * kFractionOne;
+  if (v < -kMaxSpatialValue) v = pred - (kMaxSpatialValue + pred) / kFractionOne * kFractionOne;
+  return static_cast<int32_t>(v);
+}
+
+// x on the fixed-point grid of `step`, unquantized, and its nearest grid
+// value within the decoder's range.
+inline double on_grid(float x, float step) { return static_cast<double>(x) * kFractionOne / static_cast<double>(step); }
+inline int32_t nearest_on_grid(double x) {
+  const double clamped = std::clamp(x, -static_cast<double>(kMaxSpatialValue), static_cast<double>(kMaxSpatialValue));
+  return static_cast<int32_t>(clamped >= 0 ? clamped + 0.5 : clamped - 0.5);
+}
+
 }  // namespace
 
 void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g, bool lf) {
@@ -48,11 +70,8 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
     const int32_t* ref = buf.ref_of(frames, k, g);
     for (uint32_t j = 0; j < n; ++j) {
       for (size_t a = 0; a < 3; ++a) {
-        x[3 * j + a] =
-            static_cast<double>(f.input[3 * size_t{g.order[j]} + a]) * kFractionOne / static_cast<double>(f.step[a]);
-        const double clamped =
-            std::clamp(x[3 * j + a], -static_cast<double>(kMaxSpatialValue), static_cast<double>(kMaxSpatialValue));
-        approx[3 * j + a] = static_cast<int32_t>(clamped >= 0 ? clamped + 0.5 : clamped - 0.5);
+        x[3 * j + a] = on_grid(f.input[3 * size_t{g.order[j]} + a], f.step[a]);
+        approx[3 * j + a] = nearest_on_grid(x[3 * j + a]);
       }
     }
     const int32_t* approx_ref = approx_prev.empty() ? ref : approx_prev.data();
@@ -94,23 +113,58 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
       int64_t preds[3];
       predict3(chosen, cur, ref, g, j, lf, preds);
       for (int axis = 0; axis < 3; ++axis) {
-        const int64_t pred = preds[axis];
-        // Round |e| - kDeadZone half up, by truncation (no libm call); keep
-        // the value within the decoder's range.
-        const double e = (x[3 * size_t{j} + static_cast<size_t>(axis)] - static_cast<double>(pred)) / kFractionOne;
-        const double magnitude_rounded = std::max(0.0, std::abs(e) + 0.5 - kDeadZone);
-        int64_t r = static_cast<int64_t>(std::min(magnitude_rounded, 4.0e9));
-        if (e < 0) r = -r;
-        int64_t v = pred + r * kFractionOne;
-        if (v > kMaxSpatialValue) v = pred + (kMaxSpatialValue - pred) / kFractionOne * kFractionOne;
-        if (v < -kMaxSpatialValue) v = pred - (kMaxSpatialValue + pred) / kFractionOne * kFractionOne;
-        cur[3 * size_t{j} + static_cast<size_t>(axis)] = static_cast<int32_t>(v);
+        cur[3 * size_t{j} + static_cast<size_t>(axis)] =
+            quantize_around(x[3 * size_t{j} + static_cast<size_t>(axis)], preds[axis]);
       }
     }
     scatter(cur, g, f.values);
     std::swap(buf.cur, buf.prev);
     approx_prev = approx;
   }
+}
+
+Predictor spatial_quantize_first_axis(std::span<const float> input, float step, const CodingGraph& g, int32_t* cur) {
+  const uint32_t n = static_cast<uint32_t>(g.order.size());
+  std::vector<double> x(n);
+  std::vector<int32_t> approx(3 * size_t{n}, 0);
+  for (uint32_t j = 0; j < n; ++j) {
+    x[j] = on_grid(input[g.order[j]], step);
+    approx[3 * size_t{j}] = nearest_on_grid(x[j]);
+  }
+  // The first axis's predictor, as spatial_quantize() chooses it (an LF
+  // frame without a reference: no temporal candidate).
+  uint64_t cost[kPredictorCount] = {};
+  for (uint32_t j = 0; j < n; j += 4) {
+    const uint32_t* nb = g.neighbours.data() + g.offsets[j];
+    const uint32_t count = g.offsets[j + 1] - g.offsets[j];
+    NeighbourSums sums;
+    sum_neighbours<true, false, false>(nb, count, approx.data(), nullptr, nullptr, sums);
+    for (Predictor p : kLfCandidates) {
+      if (is_temporal(p)) continue;
+      const int64_t pred = predict_axis(p, 0, sums, count, approx.data(), nullptr, g.parallelogram[j], j, true);
+      cost[static_cast<size_t>(p)] += residual_cost((value_at(approx.data(), j, 0) - pred) / kFractionOne);
+    }
+  }
+  uint64_t best = UINT64_MAX;
+  Predictor choice = kLfCandidates[0];
+  for (Predictor p : kLfCandidates) {
+    if (is_temporal(p)) continue;
+    if (cost[static_cast<size_t>(p)] < best) best = cost[static_cast<size_t>(p)], choice = p;
+  }
+  // On zeros every candidate costs the same, and the first is taken.
+  // predict3()'s first axis, with the neighbour sums it needs.
+  const Predictor chosen[3] = {choice, kLfCandidates[0], kLfCandidates[0]};
+  const bool values = Needs(chosen).values;
+  std::fill(cur, cur + 3 * size_t{n}, 0);
+  for (uint32_t j = 0; j < n; ++j) {
+    const uint32_t* nb = g.neighbours.data() + g.offsets[j];
+    const uint32_t count = g.offsets[j + 1] - g.offsets[j];
+    NeighbourSums sums;
+    if (values) sum_neighbours<true, false, false>(nb, count, cur, nullptr, nullptr, sums);
+    const int64_t pred = predict_axis(choice, 0, sums, count, cur, nullptr, g.parallelogram[j], j, true);
+    cur[3 * size_t{j}] = quantize_around(x[j], pred);
+  }
+  return choice;
 }
 
 }  // namespace meshseq::codec

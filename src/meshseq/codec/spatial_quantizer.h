@@ -17,4 +17,13 @@ namespace meshseq::codec {
 // values become the decoder's).
 void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& graph, bool lf);
 
+// spatial_quantize() of one LF frame without a reference whose first axis is
+// `x` (one value per vertex, vertex order, at `step`) and whose other two are
+// zero, in a third of its time (the KLT encoder's cost of one component
+// alone): the frame in position layout into `cur` (3 values per position,
+// the other two axes zero, as theirs stay), and the first axis's predictor
+// (the other two get kPrevious). Equal to spatial_quantize()
+// (spatial_coder_test.cpp).
+Predictor spatial_quantize_first_axis(std::span<const float> x, float step, const CodingGraph& graph, int32_t* cur);
+
 }  // namespace meshseq::codec
