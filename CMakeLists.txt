@@ -38,6 +38,18 @@ add_compile_options($<IF:$<CXX_COMPILER_ID:GNU>,-Wshadow=local,-Wshadow-uncaptur
 # Encoder and decoder must compute bit-identical reconstructions on every
 # platform (native, WASM): no fused multiply-add contraction, strict IEEE.
 add_compile_options(-ffp-contract=off -fno-fast-math)
+# The WASM decoder (web/wasm/toolchain.cmake, scripts/build_wasm.sh): WASM
+# SIMD, and -pthread for its threaded variant (MESHSEQ_WASM_THREADS). Here, not
+# in the toolchain's initial flags: those reach only a build directory's first
+# configuration, and a directory configured before a flag was added went on
+# building without it (a build/wasm of the native build made a decoder without
+# SIMD, half as fast, into web/dist).
+if(EMSCRIPTEN)
+  add_compile_options(-msimd128)
+  if(MESHSEQ_WASM_THREADS)
+    add_compile_options(-pthread)
+  endif()
+endif()
 
 if(MESHSEQ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -4,7 +4,8 @@
 // (cross-origin isolated, as the viewer's workers are) and decodes the file
 // RUNS times (default 5); with `one` the one-thread decoder. Prints the
 // fastest run as JSON, and the first run's time; untimed runs for at least
-// $MESHSEQ_BENCH_WARMUP_SECONDS (default 3) come first, as in node_decode.mjs.
+// $MESHSEQ_BENCH_WARMUP_SECONDS (default 3) come first (timed_decodes.mjs, the
+// loop node_decode.mjs times too).
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
@@ -12,6 +13,7 @@ import path from 'node:path';
 import readline from 'node:readline';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { timedDecodes } from './timed_decodes.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const [file, runsArg, variant] = process.argv.slice(2);
@@ -35,45 +37,30 @@ try {
   // (three/MSQWorker.js): there the decoder's threads wait by Atomics.wait. On
   // the page's own thread, where waiting is not allowed, emscripten spins
   // instead, and the spinning thread competes with the workers for the cores.
-  const result = await page.evaluate(async ({ msqUrl, runs, oneThread, warmup }) => {
-    const loop = async ({ origin, msqUrl, runs, oneThread, warmup }) => {
+  const result = await page.evaluate(async ({ msqUrl, runs, oneThread, warmupMs, timedSource }) => {
+    const loop = async ({ origin, msqUrl, runs, oneThread, warmupMs }) => {
       const { MsqFile } = await import(new URL('/msq.js', origin).href);
       const bytes = await (await fetch(msqUrl)).arrayBuffer();
-      let into = null;  // reused, as node_decode.mjs does
-      const once = async () => {
-        const start = performance.now();
-        const f = await MsqFile.open(bytes, { threads: oneThread ? false : undefined });
-        for (let g = 0; g < f.header.gofCount; ++g) {
-          const { positions } = f.decodeGof(g, { into });
-          if (positions.buffer !== into?.buffer) into = positions;  // grown: keep the larger array
-        }
-        const r = { seconds: (performance.now() - start) / 1000, frames: f.header.frames, vertices: f.header.vertices, threads: f.threads };
-        f.close();
-        return r;
-      };
-      const warmStart = performance.now();
-      const first = await once();
-      while (performance.now() - warmStart < warmup) await once();
-      let best = null;
-      for (let i = 0; i < runs; ++i) {
-        const r = await once();
-        if (!best || r.seconds < best.seconds) best = r;
-      }
+      // timedDecodes: defined in the worker's source below.
+      const { best, first } = await timedDecodes(MsqFile, bytes, { runs, threads: oneThread ? false : undefined, warmupMs });
       return { ...best, first: first.seconds, isolated: crossOriginIsolated };
     };
-    const source = `const loop = ${loop.toString()};\n` +
+    const source = `const timedDecodes = ${timedSource};\nconst loop = ${loop.toString()};\n` +
       'self.onmessage = async ({ data }) => { try { self.postMessage(await loop(data)); } ' +
       'catch (e) { self.postMessage({ error: String(e?.stack ?? e) }); } };';
     const worker = new Worker(URL.createObjectURL(new Blob([source], { type: 'text/javascript' })), { type: 'module' });
     const r = await new Promise((resolve) => {
       worker.onmessage = ({ data }) => resolve(data);
       worker.onerror = (e) => resolve({ error: e.message });
-      worker.postMessage({ origin: location.origin, msqUrl, runs, oneThread, warmup });
+      worker.postMessage({ origin: location.origin, msqUrl, runs, oneThread, warmupMs });
     });
     worker.terminate();
     if (r.error) throw new Error(r.error);
     return { ...r, engine: navigator.userAgent.match(/Chrome\/[\d.]+/)?.[0] ?? 'chromium' };
-  }, { msqUrl, runs, oneThread, warmup: 1000 * Number(process.env.MESHSEQ_BENCH_WARMUP_SECONDS ?? 3) });
+  }, {
+    msqUrl, runs, oneThread, warmupMs: 1000 * Number(process.env.MESHSEQ_BENCH_WARMUP_SECONDS ?? 3),
+    timedSource: timedDecodes.toString(),
+  });
   console.log(JSON.stringify({
     engine: result.engine, file, runs, threads: result.threads, isolated: result.isolated, seconds: result.seconds, first_seconds: result.first, frames_per_second: result.frames / result.seconds,
     mvertices_per_second: (result.frames * result.vertices) / result.seconds / 1e6,

@@ -8,8 +8,9 @@
 #   and the host's /usr/include must not be put on the WASM include path (it
 #   would shadow the sysroot's libc headers), so fmt/fmt-config.cmake copies
 #   the host's fmt headers, and only those, into the build tree.
-# - Threads: MESHSEQ_WASM_THREADS=ON compiles with -pthread (the decoder then
-#   runs its worker threads, meshseq/core/parallel.h MESHSEQ_HAS_THREADS).
+# - WASM SIMD, and -pthread with MESHSEQ_WASM_THREADS=ON (the decoder then
+#   runs its worker threads, meshseq/core/parallel.h MESHSEQ_HAS_THREADS):
+#   the root CMakeLists.txt adds them, on every configuration.
 if(NOT DEFINED EMSCRIPTEN_ROOT_PATH)
   if(DEFINED ENV{EMSCRIPTEN})
     set(EMSCRIPTEN_ROOT_PATH "$ENV{EMSCRIPTEN}")
@@ -20,11 +21,6 @@ endif()
 include("${EMSCRIPTEN_ROOT_PATH}/cmake/Modules/Platform/Emscripten.cmake")
 
 # -Wshadow=local (root CMakeLists.txt) is a GCC option that clang does not know.
-# MESHSEQ_WASM_THREADS=ON: the threaded variant (-pthread; scripts/build_wasm.sh).
-set(_meshseq_wasm_flags "-ffp-contract=off -fno-fast-math -msimd128 -Wno-unknown-warning-option")
-if(MESHSEQ_WASM_THREADS)
-  string(APPEND _meshseq_wasm_flags " -pthread")
-endif()
-set(CMAKE_C_FLAGS_INIT "${_meshseq_wasm_flags}")
-set(CMAKE_CXX_FLAGS_INIT "${_meshseq_wasm_flags}")
+set(CMAKE_C_FLAGS_INIT "-ffp-contract=off -fno-fast-math -Wno-unknown-warning-option")
+set(CMAKE_CXX_FLAGS_INIT "-ffp-contract=off -fno-fast-math -Wno-unknown-warning-option")
 set(fmt_DIR "${CMAKE_CURRENT_LIST_DIR}/fmt" CACHE PATH "fmt for the WASM build (headers copied from the host)")

@@ -35,7 +35,7 @@ if(NOT MESHSEQ_DECODER_ONLY)
     set_target_properties(meshseq_klt_avx2 PROPERTIES POSITION_INDEPENDENT_CODE ON)
     target_sources(meshseq_lib PRIVATE $<TARGET_OBJECTS:meshseq_klt_avx2>)
     target_compile_definitions(meshseq_lib PRIVATE MESHSEQ_KLT_AVX2=1)
-    # Nothing but Eigen (renamed) and its two functions defined there: an
+    # Nothing but Eigen (renamed) and its three functions defined there: an
     # inline or template function of the standard library compiled for AVX2
     # could be the copy the linker keeps for the whole program. Checked on
     # the optimized builds that ship; the sanitizer and fuzz builds (clang,

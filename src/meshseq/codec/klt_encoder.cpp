@@ -393,26 +393,19 @@ double code_alone(float* row, uint32_t vertices, float q, const CodingGraph& gra
   return bits;
 }
 
-// Between the K x V column-major coefficients and K rows of V floats each
-// (`rows`), by tiles of 16 vertices: a row of `c` read or written on its own
-// misses the cache at every vertex. The coefficients are coded as floats
-// and dequantize to floats, so nothing is lost.
-constexpr Index kTile = 16;
-void to_rows(const Eigen::Map<MatrixXd>& c, float* rows) {
+// f(c(k, v), rows[k V + v]) for every entry of the K x V column-major
+// coefficients and K rows of V floats each, by tiles of 16 vertices (between
+// the two layouts: a row of `c` read or written on its own misses the cache
+// at every vertex). The coefficients are coded as floats and dequantize to
+// floats, so nothing is lost.
+template <typename F>
+void by_tiles(Eigen::Map<MatrixXd>& c, float* rows, F f) {
+  constexpr Index kTile = 16;
   const Index k_count = c.rows(), vertices = c.cols();
   for (Index first = 0; first < vertices; first += kTile) {
     const Index last = std::min(vertices, first + kTile);
     for (Index k = 0; k < k_count; ++k) {
-      for (Index v = first; v < last; ++v) rows[k * vertices + v] = static_cast<float>(c(k, v));
-    }
-  }
-}
-void from_rows(const float* rows, Eigen::Map<MatrixXd>& c) {
-  const Index k_count = c.rows(), vertices = c.cols();
-  for (Index first = 0; first < vertices; first += kTile) {
-    const Index last = std::min(vertices, first + kTile);
-    for (Index k = 0; k < k_count; ++k) {
-      for (Index v = first; v < last; ++v) c(k, v) = rows[k * vertices + v];
+      for (Index v = first; v < last; ++v) f(c(k, v), rows[k * vertices + v]);
     }
   }
 }
@@ -427,7 +420,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
                                         float* rows, std::vector<double>* kept_bits) {
   const Index k_count = c.rows();
   const uint32_t vertices = static_cast<uint32_t>(c.cols());
-  to_rows(c, rows);
+  by_tiles(c, rows, [](double x, float& row) { row = static_cast<float>(x); });
   std::vector<double> bits(static_cast<size_t>(k_count)), coefficient_bits(static_cast<size_t>(k_count));
   // Each candidate coded alone, independently: interleaved over the
   // threads (task i takes i, i + stride, ..., so that the costlier
@@ -452,7 +445,7 @@ std::vector<uint32_t> choose_components(const Quantized& qb, const Coefficients&
     });
   }
   run_all(tasks, {}, threads);
-  from_rows(rows, c);
+  by_tiles(c, rows, [](double& x, float row) { x = row; });
   // The squared error that dropping component k adds to the reconstruction
   // with every candidate, R = Y - B Cq: 2 b_k^T R cq_k + |b_k|^2 |cq_k|^2,
   // where b_k^T R cq_k = (B^T Y)_k . cq_k - (B^T B G)_kk with G = Cq Cq^T:

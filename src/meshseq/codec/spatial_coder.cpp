@@ -326,11 +326,11 @@ std::vector<uint8_t> encode_first_axis(const int32_t* cur, Predictor predictor, 
     const uint32_t count = g.offsets[j + 1] - g.offsets[j];
     NeighbourSums sums;
     if (values) {
-      sum_neighbours<true, false, false>(nb, count, cur, nullptr, nullptr, sums);
+      sum_neighbours<true, false, true>(nb, count, cur, nullptr, mag.data(), sums);
+    } else {
+      sum_neighbours<false, false, true>(nb, count, cur, nullptr, mag.data(), sums);
     }
-    uint32_t total = 0;
-    for (uint32_t i = 0; i < count; ++i) total += mag[nb[i]];
-    if (count == 0 && j > 0) total = mag[j - 1];
+    const uint32_t total = count == 0 && j > 0 ? mag[j - 1] : sums.total;
     const int64_t pred = predict_axis(predictor, 0, sums, count, cur, nullptr, g.parallelogram[j], j, true);
     const int64_t r = (value_at(cur, j, 0) - pred) / kFractionOne;
     int any = r != 0;

@@ -174,15 +174,21 @@ TEST(CodingGraph, ParallelogramTiesGoToTheLowestInputIndex) {
             (std::array<int32_t, 3>{0, 1, 2}));
 }
 
+// The mesh's breadth-first coding graph, and one in an order shuffled with `rng`.
+std::vector<CodingGraph> breadth_first_and_shuffled(const Connectivity& c, std::mt19937& rng) {
+  std::vector<CodingGraph> graphs;
+  graphs.push_back(make_breadth_first_graph(c));
+  std::vector<uint32_t> shuffled(c.vertex_count);
+  std::iota(shuffled.begin(), shuffled.end(), 0u);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  graphs.push_back(make_graph_in_order(c, shuffled));
+  return graphs;
+}
+
 TEST(SpatialCoder, RoundTripsExactlyOnBoundariesComponentsAndIsolatedVertices) {
   std::mt19937 rng(7);
   for (const Mesh& m : test_meshes()) {
-    std::vector<CodingGraph> graphs;
-    graphs.push_back(make_breadth_first_graph(m.c));
-    std::vector<uint32_t> shuffled(m.c.vertex_count);
-    std::iota(shuffled.begin(), shuffled.end(), 0u);
-    std::shuffle(shuffled.begin(), shuffled.end(), rng);
-    graphs.push_back(make_graph_in_order(m.c, shuffled));
+    const std::vector<CodingGraph> graphs = breadth_first_and_shuffled(m.c, rng);
     for (size_t gi = 0; gi < graphs.size(); ++gi) {
       const CodingGraph& g = graphs[gi];
       const std::string where = m.name + (gi == 0 ? ", breadth-first" : ", shuffled order");
@@ -210,12 +216,7 @@ TEST(SpatialCoder, FirstAxisAloneEqualsTheGeneralPath) {
   std::mt19937 rng(11);
   std::normal_distribution<float> normal;
   for (const Mesh& m : test_meshes()) {
-    std::vector<CodingGraph> graphs;
-    graphs.push_back(make_breadth_first_graph(m.c));
-    std::vector<uint32_t> shuffled(m.c.vertex_count);
-    std::iota(shuffled.begin(), shuffled.end(), 0u);
-    std::shuffle(shuffled.begin(), shuffled.end(), rng);
-    graphs.push_back(make_graph_in_order(m.c, shuffled));
+    const std::vector<CodingGraph> graphs = breadth_first_and_shuffled(m.c, rng);
     for (size_t gi = 0; gi < graphs.size(); ++gi) {
       const CodingGraph& g = graphs[gi];
       const uint32_t n = m.c.vertex_count;

@@ -53,6 +53,19 @@ inline int32_t nearest_on_grid(double x) {
   return static_cast<int32_t>(clamped >= 0 ? clamped + 0.5 : clamped - 0.5);
 }
 
+// The candidate of least cost (the first of equal ones); temporal ones only
+// with a reference.
+template <typename Cost>
+Predictor cheapest(std::span<const Predictor> candidates, bool reference, Cost cost) {
+  uint64_t best = UINT64_MAX;
+  Predictor choice = candidates.front();
+  for (Predictor p : candidates) {
+    if (is_temporal(p) && !reference) continue;
+    if (cost(p) < best) best = cost(p), choice = p;
+  }
+  return choice;
+}
+
 }  // namespace
 
 void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g, bool lf) {
@@ -97,12 +110,8 @@ void spatial_quantize(std::span<const SpatialFrame> frames, const CodingGraph& g
       }
     }
     for (int axis = 0; axis < 3; ++axis) {
-      uint64_t best = UINT64_MAX;
-      Predictor choice = candidates.front();
-      for (Predictor p : candidates) {
-        if (is_temporal(p) && !ref) continue;
-        if (cost[static_cast<size_t>(p)][axis] < best) best = cost[static_cast<size_t>(p)][axis], choice = p;
-      }
+      const Predictor choice =
+          cheapest(candidates, ref != nullptr, [&](Predictor p) { return cost[static_cast<size_t>(p)][axis]; });
       (*f.predictors)[static_cast<size_t>(axis)] = static_cast<uint8_t>(choice);
     }
     // DPCM: quantize each value around its prediction from the decoded ones.
@@ -145,14 +154,10 @@ Predictor spatial_quantize_first_axis(std::span<const float> input, float step, 
       cost[static_cast<size_t>(p)] += residual_cost((value_at(approx.data(), j, 0) - pred) / kFractionOne);
     }
   }
-  uint64_t best = UINT64_MAX;
-  Predictor choice = kLfCandidates[0];
-  for (Predictor p : kLfCandidates) {
-    if (is_temporal(p)) continue;
-    if (cost[static_cast<size_t>(p)] < best) best = cost[static_cast<size_t>(p)], choice = p;
-  }
-  // On zeros every candidate costs the same, and the first is taken.
-  // predict3()'s first axis, with the neighbour sums it needs.
+  const Predictor choice = cheapest(kLfCandidates, false, [&](Predictor p) { return cost[static_cast<size_t>(p)]; });
+  // DPCM as spatial_quantize()'s, the first axis only (predict3()'s first
+  // prediction, with the neighbour sums it needs). On the zeros of the other
+  // two every candidate costs the same, and the first, kPrevious, is theirs.
   const Predictor chosen[3] = {choice, kLfCandidates[0], kLfCandidates[0]};
   const bool values = Needs(chosen).values;
   std::fill(cur, cur + 3 * size_t{n}, 0);
